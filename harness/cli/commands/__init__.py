@@ -1,0 +1,1 @@
+"""One module per ``harness`` subcommand (found by :func:`harness.cli.build_parser`)."""

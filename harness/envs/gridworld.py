@@ -1,0 +1,116 @@
+"""The RM-ENT paper's 5x5 grid world, and its exact optimal policy.
+
+The agent starts in the lower-left cell and must reach the upper-right cell.
+Cells are numbered ``row * 5 + col`` with row 0 at the top, so the start is
+cell 20 and the goal cell 4. Actions: 0 up, 1 right, 2 down, 3 left; a move
+into the wall leaves the agent in place. Every step costs -1 and reaching the
+goal ends the episode, so the return is minus the number of steps taken.
+
+Importing this module registers the environment with Gymnasium as
+``harness/GridWorld-v0``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+SIZE = 5
+N_STATES = SIZE * SIZE
+N_ACTIONS = 4
+START = (SIZE - 1) * SIZE  # lower-left
+GOAL = SIZE - 1  # upper-right
+GYM_ID = "harness/GridWorld-v0"
+# (row, col) change of each action: up, right, down, left.
+MOVES = np.array([(-1, 0), (0, 1), (1, 0), (0, -1)])
+
+
+def step_state(state: int, action: int) -> int:
+    """Return the cell reached from ``state`` by ``action`` (walls block)."""
+    row, col = divmod(int(state), SIZE)
+    d_row, d_col = MOVES[int(action)]
+    row = min(max(row + d_row, 0), SIZE - 1)
+    col = min(max(col + d_col, 0), SIZE - 1)
+    return row * SIZE + col
+
+
+def optimal_q_values(gamma: float = 1.0) -> np.ndarray:
+    """Return the optimal action values ``(N_STATES, N_ACTIONS)`` by value iteration."""
+    next_state = np.array([[step_state(s, a) for a in range(N_ACTIONS)] for s in range(N_STATES)])
+    value = np.zeros(N_STATES)
+    for _ in range(10 * N_STATES):
+        q = -1.0 + gamma * value[next_state]
+        q[GOAL] = 0.0
+        new_value = q.max(axis=1)
+        if np.allclose(new_value, value):
+            break
+        value = new_value
+    return q
+
+
+def optimal_actions() -> np.ndarray:
+    """Return a ``(N_STATES, N_ACTIONS)`` mask of the optimal actions of each cell."""
+    q = optimal_q_values()
+    return np.isclose(q, q.max(axis=1, keepdims=True))
+
+
+class GridWorldEnv(gym.Env):
+    """The 5x5 grid world; observations are cell indices."""
+
+    metadata = {"render_modes": ["ansi"]}
+
+    def __init__(self, render_mode: str | None = None) -> None:
+        self.observation_space = gym.spaces.Discrete(N_STATES)
+        self.action_space = gym.spaces.Discrete(N_ACTIONS)
+        self.render_mode = render_mode
+        self._state = START
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Put the agent on the start cell."""
+        super().reset(seed=seed)
+        self._state = START
+        return self._state, {}
+
+    def step(self, action: int):
+        """Move, paying -1; the episode terminates on the goal."""
+        if not self.action_space.contains(action):
+            raise ValueError(f"Invalid grid-world action {action!r}; expected 0..3.")
+        self._state = step_state(self._state, action)
+        return self._state, -1.0, self._state == GOAL, False, {}
+
+    def render(self) -> str:
+        """Draw the grid with the agent as A and the goal as G."""
+        cells = ["A" if i == self._state else "G" if i == GOAL else "." for i in range(N_STATES)]
+        return "\n".join("".join(cells[r * SIZE : (r + 1) * SIZE]) for r in range(SIZE))
+
+
+class GridExpert:
+    """The optimal grid-world policy: uniform over the optimal actions, or the first when greedy.
+
+    Args:
+        seed: Seed of the sampling among optimal actions.
+    """
+
+    def __init__(self, seed: int = 0) -> None:
+        self._optimal = optimal_actions()
+        self._rng = np.random.default_rng(seed)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        """Return one optimal action per observation."""
+        cells = np.asarray(observation).reshape(-1).astype(np.int64)
+        masks = self._optimal[cells]
+        if deterministic:
+            return masks.argmax(axis=1), state
+        # Sample uniformly among each row's optimal actions.
+        scores = self._rng.random(masks.shape) * masks
+        return scores.argmax(axis=1), state
+
+
+def load_expert(spec: Any, seed: int) -> GridExpert:
+    """Expert factory of the ``gridworld`` entry."""
+    return GridExpert(seed)
+
+
+gym.register(GYM_ID, entry_point=GridWorldEnv, max_episode_steps=25)

@@ -1,0 +1,185 @@
+"""State feature maps for linear learners.
+
+A feature map turns a batch of observations into state features
+``phi(s)`` of shape ``(N, n_features)``. Linear learners over discrete actions
+cross them with a one-hot action, ``f(s, a) = phi(s) ⊗ e_a``, so a log-linear
+policy is ``pi(a|s) ∝ exp(phi(s) · Λ[:, a])`` with ``Λ`` of shape
+``(n_features, n_actions)``.
+
+Maps are frozen dataclasses: :meth:`FeatureMap.fit` returns a fitted copy
+(standardization statistics, RBF centres, Fourier frequencies) and never
+changes the receiver, so one default map can serve many fits.
+"""
+
+from __future__ import annotations
+
+import abc
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class FeatureMap(abc.ABC):
+    """Maps observations to state features ``(N, n_features)``."""
+
+    @abc.abstractmethod
+    def fit(self, observations: np.ndarray) -> FeatureMap:
+        """Return a copy fitted to ``observations`` of shape ``(N, *obs_shape)``."""
+
+    @abc.abstractmethod
+    def transform(self, observations: np.ndarray) -> np.ndarray:
+        """Return the features of ``observations``, shape ``(N, n_features)``, float64."""
+
+    @property
+    @abc.abstractmethod
+    def n_features(self) -> int:
+        """Number of state features (only defined once fitted for data-driven maps)."""
+
+    def __call__(self, observations: np.ndarray) -> np.ndarray:
+        return self.transform(observations)
+
+
+def _require_fitted(value: np.ndarray | None, owner: str) -> np.ndarray:
+    if value is None:
+        raise RuntimeError(f"{owner} is not fitted: call .fit(observations) first.")
+    return value
+
+
+@dataclass(frozen=True)
+class OneHotFeatures(FeatureMap):
+    """One-hot encoding of a discrete observation (a grid cell index).
+
+    Attributes:
+        n_states: Number of discrete observations.
+    """
+
+    n_states: int
+
+    def fit(self, observations: np.ndarray) -> OneHotFeatures:
+        """Nothing to fit; returns ``self``."""
+        return self
+
+    def transform(self, observations: np.ndarray) -> np.ndarray:
+        """Return one-hot rows, shape ``(N, n_states)``."""
+        idx = np.asarray(observations).reshape(-1).astype(np.int64)
+        if idx.size and (idx.min() < 0 or idx.max() >= self.n_states):
+            raise ValueError(f"Observations must lie in [0, {self.n_states}), got {idx.min()}..{idx.max()}.")
+        out = np.zeros((idx.size, self.n_states))
+        out[np.arange(idx.size), idx] = 1.0
+        return out
+
+    @property
+    def n_features(self) -> int:
+        """Number of states."""
+        return self.n_states
+
+
+@dataclass(frozen=True)
+class _Standardizer:
+    mean: np.ndarray
+    std: np.ndarray
+
+    @staticmethod
+    def fit(observations: np.ndarray) -> _Standardizer:
+        x = np.asarray(observations, dtype=np.float64).reshape(len(observations), -1)
+        std = x.std(axis=0)
+        # Constant dimensions would divide by zero; leave them unscaled.
+        std = np.where(std < 1e-8, 1.0, std)
+        return _Standardizer(x.mean(axis=0), std)
+
+    def __call__(self, observations: np.ndarray) -> np.ndarray:
+        x = np.asarray(observations, dtype=np.float64).reshape(len(observations), -1)
+        return (x - self.mean) / self.std
+
+
+@dataclass(frozen=True)
+class RBFFeatures(FeatureMap):
+    """Gaussian radial basis functions on a regular grid over standardized states.
+
+    Suited to low-dimensional states (MountainCar's two). The grid spans the
+    range of the fitted observations in each dimension.
+
+    Attributes:
+        per_dim: Number of centres along each state dimension.
+        width: Gaussian width as a multiple of the grid spacing.
+        bias: Whether to append a constant feature.
+    """
+
+    per_dim: int = 10
+    width: float = 1.0
+    bias: bool = True
+    _scale: _Standardizer | None = field(default=None, repr=False, compare=False)
+    _centres: np.ndarray | None = field(default=None, repr=False, compare=False)
+    _sigma: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    def fit(self, observations: np.ndarray) -> RBFFeatures:
+        """Fit the standardization and place the centres on the data's range."""
+        scale = _Standardizer.fit(observations)
+        z = scale(observations)
+        lo, hi = z.min(axis=0), z.max(axis=0)
+        axes = [np.linspace(a, b, self.per_dim) for a, b in zip(lo, hi)]
+        centres = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, z.shape[1])
+        spacing = np.maximum((hi - lo) / max(self.per_dim - 1, 1), 1e-3)
+        return dataclasses.replace(self, _scale=scale, _centres=centres, _sigma=self.width * spacing)
+
+    def transform(self, observations: np.ndarray) -> np.ndarray:
+        """Return RBF activations (and the bias), shape ``(N, n_features)``."""
+        centres = _require_fitted(self._centres, "RBFFeatures")
+        z = self._scale(observations)  # type: ignore[misc]
+        d2 = (((z[:, None, :] - centres[None, :, :]) / self._sigma) ** 2).sum(axis=-1)
+        phi = np.exp(-0.5 * d2)
+        if self.bias:
+            phi = np.concatenate([phi, np.ones((len(phi), 1))], axis=1)
+        return phi
+
+    @property
+    def n_features(self) -> int:
+        """Number of centres (plus one for the bias)."""
+        return len(_require_fitted(self._centres, "RBFFeatures")) + int(self.bias)
+
+
+@dataclass(frozen=True)
+class FourierFeatures(FeatureMap):
+    """Random Fourier features of standardized states (an RBF-kernel approximation).
+
+    ``phi(s) = sqrt(2 / K) cos(W z + b)`` with ``W ~ N(0, 1 / bandwidth²)`` and
+    ``b ~ U[0, 2π)``, drawn from ``seed`` so a map is reproducible.
+
+    Attributes:
+        n_components: Number of random features K.
+        bandwidth: Kernel length scale in standardized units.
+        seed: Seed of the random frequencies and phases.
+        bias: Whether to append a constant feature.
+    """
+
+    n_components: int = 200
+    bandwidth: float = 1.0
+    seed: int = 0
+    bias: bool = True
+    _scale: _Standardizer | None = field(default=None, repr=False, compare=False)
+    _freqs: np.ndarray | None = field(default=None, repr=False, compare=False)
+    _phases: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    def fit(self, observations: np.ndarray) -> FourierFeatures:
+        """Fit the standardization and draw the frequencies."""
+        scale = _Standardizer.fit(observations)
+        dim = scale.mean.shape[0]
+        rng = np.random.default_rng(self.seed)
+        freqs = rng.normal(0.0, 1.0 / self.bandwidth, size=(dim, self.n_components))
+        phases = rng.uniform(0.0, 2 * np.pi, size=self.n_components)
+        return dataclasses.replace(self, _scale=scale, _freqs=freqs, _phases=phases)
+
+    def transform(self, observations: np.ndarray) -> np.ndarray:
+        """Return the random features (and the bias), shape ``(N, n_features)``."""
+        freqs = _require_fitted(self._freqs, "FourierFeatures")
+        z = self._scale(observations)  # type: ignore[misc]
+        phi = np.sqrt(2.0 / self.n_components) * np.cos(z @ freqs + self._phases)
+        if self.bias:
+            phi = np.concatenate([phi, np.ones((len(phi), 1))], axis=1)
+        return phi
+
+    @property
+    def n_features(self) -> int:
+        """Number of random features (plus one for the bias)."""
+        return self.n_components + int(self.bias)

@@ -1,0 +1,1 @@
+"""RM-ENT: robust maximum-entropy behavior cloning, a learner plugin for the harness."""
