@@ -23,7 +23,9 @@ class Corruption(abc.ABC):
 
     def __init__(self, options: Any = None) -> None:
         if not isinstance(options, self.Options):
-            options = build_options(self.Options, options, owner=f"corruption {type(self).__name__}")
+            options = build_options(
+                self.Options, options, owner=f"corruption {type(self).__name__}"
+            )
         self.options = options
 
     @classmethod
@@ -48,6 +50,7 @@ class Corruption(abc.ABC):
 
         Returns:
             The dataset with ``corrupted`` marking exactly the corrupted demonstrations.
+
         """
 
 

@@ -27,6 +27,7 @@ class Demonstrations:
         sources: Per demonstration, what made it: ``"expert"`` or a corruption name.
         info: Further provenance (corruption options, the clean dataset's
             seed, the multi-agent team layout), JSON-serializable.
+
     """
 
     trajectories: tuple[TrajectoryWithRew, ...]

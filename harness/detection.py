@@ -23,6 +23,7 @@ class Detection:
         auroc: Probability that a random corrupted demonstration has a lower
             weight than a random clean one, ties counting half (``nan`` unless
             both kinds are present).
+
     """
 
     precision: float

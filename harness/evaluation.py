@@ -19,6 +19,7 @@ class Evaluation:
         lengths: Length of each episode, shape ``(episodes,)``.
         normalized: ``(mean - R_random) / (R_expert - R_random)``, or ``None``
             when the environment has no reference returns yet.
+
     """
 
     returns: np.ndarray

@@ -37,6 +37,7 @@ class FeatureMap(abc.ABC):
         """Number of state features (only defined once fitted for data-driven maps)."""
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
+        """Same as :meth:`transform`."""
         return self.transform(observations)
 
 
@@ -52,6 +53,7 @@ class OneHotFeatures(FeatureMap):
 
     Attributes:
         n_states: Number of discrete observations.
+
     """
 
     n_states: int
@@ -64,7 +66,9 @@ class OneHotFeatures(FeatureMap):
         """Return one-hot rows, shape ``(N, n_states)``."""
         idx = np.asarray(observations).reshape(-1).astype(np.int64)
         if idx.size and (idx.min() < 0 or idx.max() >= self.n_states):
-            raise ValueError(f"Observations must lie in [0, {self.n_states}), got {idx.min()}..{idx.max()}.")
+            raise ValueError(
+                f"Observations must lie in [0, {self.n_states}), got {idx.min()}..{idx.max()}."
+            )
         out = np.zeros((idx.size, self.n_states))
         out[np.arange(idx.size), idx] = 1.0
         return out
@@ -104,6 +108,7 @@ class RBFFeatures(FeatureMap):
         per_dim: Number of centres along each state dimension.
         width: Gaussian width as a multiple of the grid spacing.
         bias: Whether to append a constant feature.
+
     """
 
     per_dim: int = 10
@@ -118,10 +123,12 @@ class RBFFeatures(FeatureMap):
         scale = _Standardizer.fit(observations)
         z = scale(observations)
         lo, hi = z.min(axis=0), z.max(axis=0)
-        axes = [np.linspace(a, b, self.per_dim) for a, b in zip(lo, hi)]
+        axes = [np.linspace(a, b, self.per_dim) for a, b in zip(lo, hi, strict=True)]
         centres = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, z.shape[1])
         spacing = np.maximum((hi - lo) / max(self.per_dim - 1, 1), 1e-3)
-        return dataclasses.replace(self, _scale=scale, _centres=centres, _sigma=self.width * spacing)
+        return dataclasses.replace(
+            self, _scale=scale, _centres=centres, _sigma=self.width * spacing
+        )
 
     def transform(self, observations: np.ndarray) -> np.ndarray:
         """Return RBF activations (and the bias), shape ``(N, n_features)``."""
@@ -151,6 +158,7 @@ class FourierFeatures(FeatureMap):
         bandwidth: Kernel length scale in standardized units.
         seed: Seed of the random frequencies and phases.
         bias: Whether to append a constant feature.
+
     """
 
     n_components: int = 200

@@ -65,6 +65,7 @@ class Policy(Protocol):
 
         Returns:
             The actions, shape ``(n_envs, *action_shape)``, and the next state.
+
         """
         ...
 
@@ -84,6 +85,7 @@ class FitResult:
             (objective values, iterations, per-demonstration scores).
         fit_seconds: Wall time of the fit; :meth:`Learner.fit` measures and sets
             it, so a learner's ``_fit`` leaves the default.
+
     """
 
     policy: Policy
@@ -154,6 +156,7 @@ class Learner(abc.ABC):
         Raises:
             ValueError: ``demos`` is empty, or the learner returned weights of
                 the wrong shape or outside ``[0, 1]``.
+
         """
         if len(demos) == 0:
             raise ValueError(f"{type(self).__name__}.fit needs at least one demonstration.")
@@ -168,8 +171,14 @@ class Learner(abc.ABC):
                     f"{type(self).__name__} returned weights of shape {weights.shape}; "
                     f"expected ({len(demos)},), one per demonstration."
                 )
-            if not np.all(np.isfinite(weights)) or weights.min() < -1e-9 or weights.max() > 1 + 1e-9:
-                raise ValueError(f"{type(self).__name__} returned weights outside [0, 1]: {weights}.")
+            if (
+                not np.all(np.isfinite(weights))
+                or weights.min() < -1e-9
+                or weights.max() > 1 + 1e-9
+            ):
+                raise ValueError(
+                    f"{type(self).__name__} returned weights outside [0, 1]: {weights}."
+                )
             result = replace(result, weights=weights)
         return replace(result, fit_seconds=elapsed)
 

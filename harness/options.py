@@ -17,7 +17,7 @@ import typing
 from collections.abc import Mapping
 from typing import Any, TypeVar
 
-O = TypeVar("O")
+OptionsT = TypeVar("OptionsT")
 
 
 class OptionError(ValueError):
@@ -77,7 +77,7 @@ def _convert(owner: str, name: str, annotation: Any, value: Any) -> Any:
         ) from exc
 
 
-def build_options(cls: type[O], values: Mapping[str, Any] | None, *, owner: str) -> O:
+def build_options(cls: type[OptionsT], values: Mapping[str, Any] | None, *, owner: str) -> OptionsT:
     """Build the options dataclass ``cls`` from a mapping of overrides.
 
     Args:
@@ -88,6 +88,7 @@ def build_options(cls: type[O], values: Mapping[str, Any] | None, *, owner: str)
     Raises:
         OptionError: A key is not a field of ``cls`` (the message lists the
             fields and suggests the closest) or a value does not convert.
+
     """
     values = dict(values or {})
     hints = typing.get_type_hints(cls)

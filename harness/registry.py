@@ -62,6 +62,7 @@ class PluginInfo:
         value: The ``"module:attr"`` reference the entry point resolves to.
         distribution: Name of the installed distribution that provides it.
         version: That distribution's version.
+
     """
 
     name: str
@@ -89,6 +90,7 @@ class Registry(Generic[T]):
             message when the object is not of the expected kind.
         entry_points: Entry points to use instead of the installed ones (tests
             build :class:`importlib.metadata.EntryPoint` objects directly).
+
     """
 
     def __init__(
@@ -173,6 +175,7 @@ class Registry(Generic[T]):
             PluginLoadError: Importing it failed or it is not a valid plugin; the
                 message names the distribution and the entry point, and the
                 original exception is chained.
+
         """
         if name in self._loaded:
             return self._loaded[name]
@@ -195,6 +198,7 @@ class Registry(Generic[T]):
 
         Returns:
             The loaded plugins by name, and the load errors by name.
+
         """
         loaded: dict[str, T] = {}
         failed: dict[str, PluginLoadError] = {}

@@ -30,6 +30,7 @@ class Task:
         episode_end: What ends an episode early: reaching the goal
             (``"success"``, MountainCar), failing (``"failure"``, CartPole), or
             nothing but the horizon. Apprenticeship learners shift rewards by it.
+
     """
 
     env: str

@@ -91,6 +91,7 @@ class GridExpert:
 
     Args:
         seed: Seed of the sampling among optimal actions.
+
     """
 
     def __init__(self, seed: int = 0) -> None:

@@ -37,6 +37,7 @@ class ReferenceReturns:
         seed: Seed of the measurement.
         random_std: Standard deviation of the random policy's returns.
         expert_std: Standard deviation of the expert's returns.
+
     """
 
     random: float
@@ -79,6 +80,7 @@ class EnvSpec:
         make_kwargs: Extra keyword arguments of ``gymnasium.make``.
         reference_package: Package whose data file ``references.json`` holds
             this environment's :class:`ReferenceReturns`.
+
     """
 
     name: str
@@ -112,6 +114,7 @@ class EnvSpec:
 
         Args:
             env_step_budget: Most environment steps an interactive learner may take.
+
         """
         observation_space, action_space = self.spaces
         return Task(
@@ -137,7 +140,7 @@ class EnvSpec:
         return None if entry is None else ReferenceReturns(**entry)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _reference_table(package: str) -> dict[str, dict[str, Any]]:
     path = resources.files(package).joinpath(REFERENCES_FILE)
     if not path.is_file():
