@@ -37,7 +37,7 @@ class FeatureMap(abc.ABC):
         """Number of state features (only defined once fitted for data-driven maps)."""
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
-        """Same as :meth:`transform`."""
+        """Return the features of ``observations`` (see :meth:`transform`)."""
         return self.transform(observations)
 
 
