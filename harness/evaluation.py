@@ -39,7 +39,11 @@ def evaluate(
 
     The environment is reset with ``seed`` once, so the same policy and seed
     give the same returns. Actions are greedy unless ``deterministic`` is false.
+    A multi-agent spec (``kind != "gymnasium"``) evaluates itself: its
+    ``evaluate`` method runs ``policy`` for every agent and returns team returns.
     """
+    if spec.kind != "gymnasium":
+        return spec.evaluate(policy, episodes=episodes, seed=seed, deterministic=deterministic)
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv

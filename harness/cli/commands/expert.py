@@ -1,0 +1,134 @@
+"""``harness expert``: train the RL experts, check them against their bars, measure references.
+
+* ``harness expert train ENV`` trains the expert of ``ENV`` by its recipe
+  (:data:`harness.envs.experts.RECIPES`) and writes ``ENV.zip`` and
+  ``ENV.json`` into the package's expert folder (or ``--out DIR``).
+* ``harness expert check`` evaluates every expert from its stored files,
+  greedily over 100 episodes, and exits 1 if one falls below its bar.
+* ``harness expert references`` measures the random and expert returns and
+  merges them into ``harness/envs/references.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+HELP = "Train the RL experts, check them against their bars, or measure reference returns."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the actions of ``harness expert`` and their options."""
+    from harness.envs.experts import BARS, RECIPES
+
+    actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
+    train = actions.add_parser(
+        "train", help="train one expert by its recorded recipe (seeded; minutes on one core)"
+    )
+    train.add_argument("env", choices=sorted(RECIPES), help="environment to train the expert of")
+    train.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="folder to write ENV.zip and ENV.json to (default: the package's expert folder)",
+    )
+    train.add_argument("--seed", type=int, default=None, help="override the recipe's seed")
+    train.add_argument("--verbose", action="store_true", help="log every training update")
+
+    check = actions.add_parser(
+        "check", help="evaluate every expert greedily and fail if one is below its bar"
+    )
+    check.add_argument(
+        "--env", action="append", choices=sorted(BARS), help="check only this env (repeatable)"
+    )
+    check.add_argument("--episodes", type=int, default=100, help="episodes per expert")
+    check.add_argument("--seed", type=int, default=0, help="seed of the environment resets")
+
+    refs = actions.add_parser(
+        "references", help="measure random and expert returns and store them as package data"
+    )
+    refs.add_argument(
+        "--env", action="append", help="measure only this env (repeatable; default: built-ins)"
+    )
+    refs.add_argument("--episodes", type=int, default=100, help="episodes per policy")
+    refs.add_argument("--seed", type=int, default=0, help="seed of the measurement")
+
+
+def _train(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from harness import plugins
+    from harness.envs import experts
+
+    recipe = experts.RECIPES[args.env]
+    if args.seed is not None:
+        recipe = dataclasses.replace(recipe, seed=args.seed)
+    record = experts.train(
+        plugins.get_env(args.env), recipe, folder=args.out, verbose=int(args.verbose)
+    )
+    zip_path, _ = experts.expert_paths(args.env, args.out)
+    ev = record["evaluation"]
+    print(
+        f"{args.env}: trained {recipe.algo} for {recipe.n_timesteps} steps in "
+        f"{record['train_seconds']:.0f} s -> {zip_path}\n"
+        f"  greedy {ev['greedy_mean']:.1f} ± {ev['greedy_std']:.1f}, "
+        f"sampled {ev['sampled_mean']:.1f} ± {ev['sampled_std']:.1f} "
+        f"over {ev['episodes']} episodes (bar {experts.BARS[args.env]:g})"
+    )
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from harness import plugins
+    from harness.envs.experts import BARS
+    from harness.evaluation import evaluate
+
+    table = Table(title=f"experts, greedy, {args.episodes} episodes", title_justify="left")
+    for column in ("env", "mean", "std", "bar", "result"):
+        table.add_column(column)
+    failed = []
+    for name in args.env or sorted(BARS):
+        spec = plugins.get_env(name)
+        returns = evaluate(
+            spec.load_expert(args.seed), spec, episodes=args.episodes, seed=args.seed
+        ).returns
+        ok = float(returns.mean()) >= BARS[name]
+        if not ok:
+            failed.append(name)
+        table.add_row(
+            name,
+            f"{returns.mean():.2f}",
+            f"{returns.std():.2f}",
+            f"{BARS[name]:g}",
+            "[green]pass[/green]" if ok else "[red]FAIL[/red]",
+        )
+    Console().print(table)
+    if failed:
+        print(f"below the bar: {', '.join(failed)}", file=sys.stderr)
+    return int(bool(failed))
+
+
+def _references(args: argparse.Namespace) -> int:
+    from harness import plugins
+    from harness.envs import catalog, references
+
+    names = args.env or [spec.name for spec in catalog.BUILTIN]
+    entries = {}
+    for name in names:
+        ref = references.measure(plugins.get_env(name), episodes=args.episodes, seed=args.seed)
+        entries[name] = ref
+        print(
+            f"{name}: random {ref.random:.2f} ± {ref.random_std:.2f}, "
+            f"expert {ref.expert:.2f} ± {ref.expert_std:.2f}"
+        )
+    print(f"wrote {references.write(entries)}")
+    return 0
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the chosen action; returns the exit code."""
+    return {"train": _train, "check": _check, "references": _references}[args.action](args)

@@ -1,0 +1,180 @@
+"""``harness fit``: fit one registered learner on a dataset directory and evaluate it."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from harness.options import parse_assignments
+
+HELP = "Fit a registered learner on a demonstration dataset; print weights, detection and return."
+
+_EPILOG = """\
+examples:
+  harness fit rment --env mountaincar --demos data/mc-flip4
+  harness fit rment --env mountaincar --demos data/mc-flip4 --opt M=10 --json
+  harness fit gtal --env acrobot --demos data/acro --env-step-budget 1500000
+
+Detection metrics score "weight 0" against the dataset's ground-truth
+"corrupted" labels; they are printed for learners that weight demonstrations.
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``harness fit``."""
+    parser.epilog = _EPILOG
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.add_argument("learner", metavar="LEARNER", help="registry name of the learner")
+    parser.add_argument("--env", required=True, help="registry name of the environment")
+    parser.add_argument(
+        "--demos", required=True, type=Path, metavar="DIR", help="dataset directory"
+    )
+    parser.add_argument(
+        "--opt",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a learner option; repeatable",
+    )
+    parser.add_argument(
+        "--eval-episodes",
+        type=int,
+        default=50,
+        metavar="N",
+        help="greedy evaluation episodes (default: 50; 0 skips the evaluation)",
+    )
+    parser.add_argument(
+        "--env-step-budget",
+        type=int,
+        default=0,
+        metavar="N",
+        help="environment steps an interactive learner (fem, gtal) may take (default: 0)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the fit and the evaluation")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _finite(value: float | None) -> float | None:
+    """JSON has no NaN: undefined metrics become ``null``."""
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def fit_and_evaluate(args: argparse.Namespace) -> dict[str, Any]:
+    """Load the data, fit the learner, evaluate it and return the report as a dict.
+
+    Raises:
+        ValueError: An unknown option, a malformed dataset or a dataset of another
+            environment (the message names the file, trajectory and field).
+        harness.registry.RegistryError: An unknown or broken learner or environment.
+    """
+    from harness import demos as demos_io
+    from harness import plugins
+    from harness.detection import detection_metrics
+    from harness.evaluation import evaluate
+    from harness.options import options_as_dict
+
+    spec = plugins.get_env(args.env)
+    learner = plugins.make_learner(args.learner, parse_assignments(args.opt))
+    dataset = demos_io.load(args.demos, spec)
+    result = learner.fit(
+        list(dataset.trajectories), spec.task(args.env_step_budget), seed=args.seed
+    )
+    report: dict[str, Any] = {
+        "learner": args.learner,
+        "learner_options": options_as_dict(learner.options),
+        "env": args.env,
+        "demos": str(args.demos),
+        "seed": args.seed,
+        "n_demos": len(dataset),
+        "corrupted": dataset.corrupted.tolist(),
+        "sources": list(dataset.sources),
+        "weights": None if result.weights is None else result.weights.tolist(),
+        "precision": None,
+        "recall": None,
+        "auroc": None,
+        "fit_seconds": result.fit_seconds,
+        "env_steps": result.env_steps,
+        "eval_episodes": args.eval_episodes,
+        "mean_return": None,
+        "normalized_return": None,
+        "episode_returns": None,
+        "diagnostics": json.loads(json.dumps(dict(result.diagnostics), default=str)),
+    }
+    if result.weights is not None:
+        detection = detection_metrics(result.weights, dataset.corrupted)
+        report.update(
+            precision=_finite(detection.precision),
+            recall=_finite(detection.recall),
+            auroc=_finite(detection.auroc),
+        )
+    if args.eval_episodes > 0:
+        evaluation = evaluate(result.policy, spec, episodes=args.eval_episodes, seed=args.seed)
+        report.update(
+            mean_return=evaluation.mean,
+            normalized_return=_finite(evaluation.normalized),
+            episode_returns=evaluation.returns.tolist(),
+        )
+    return report
+
+
+def _print_report(report: dict[str, Any]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    weights = report["weights"]
+    if weights is not None:
+        scores = report["diagnostics"].get("scores")
+        table = Table(title=f"{report['learner']} weights", title_justify="left")
+        for column in ("demo", "source", "corrupted", "weight"):
+            table.add_column(column, justify="right" if column in ("demo", "weight") else "left")
+        if scores is not None:
+            table.add_column("score c_d", justify="right")
+        for i, weight in enumerate(weights):
+            row = [str(i), report["sources"][i], str(report["corrupted"][i]), f"{weight:.4f}"]
+            if scores is not None:
+                row.append(f"{scores[i]:.4f}")
+            table.add_row(*row)
+        console.print(table)
+
+    def fmt(value: float | None, spec: str = ".3f") -> str:
+        return "n/a" if value is None else format(value, spec)
+
+    lines = [
+        f"learner     {report['learner']} on {report['env']}, {report['n_demos']} demonstrations "
+        f"from {report['demos']}, seed {report['seed']}",
+    ]
+    if weights is not None:
+        lines.append(
+            f"detection   precision {fmt(report['precision'])}  recall {fmt(report['recall'])}  "
+            f"AUROC {fmt(report['auroc'])}"
+        )
+    lines.append(f"fit         {report['fit_seconds']:.3f} s, {report['env_steps']} env steps")
+    if report["eval_episodes"] > 0:
+        lines.append(
+            f"return      {fmt(report['mean_return'], '.2f')} mean over "
+            f"{report['eval_episodes']} episodes, normalized {fmt(report['normalized_return'])}"
+        )
+    for line in lines:
+        console.print(line, highlight=False)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Fit, evaluate and print; exit 2 on a usage or data error."""
+    from harness.registry import RegistryError
+
+    try:
+        report = fit_and_evaluate(args)
+    except (RegistryError, ValueError) as exc:
+        # OptionError and DatasetError are ValueErrors; their messages say what to fix.
+        print(f"harness fit: error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(report))
+    else:
+        _print_report(report)
+    return 0

@@ -1,0 +1,53 @@
+"""``harness results``: read a results store (export its rows to CSV, summarize it)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import Counter
+from pathlib import Path
+
+HELP = "Export or summarize the rows of a results store."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the subcommands of ``harness results``."""
+    sub = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
+    export = sub.add_parser("export", help="write every row to a CSV file")
+    export.add_argument("--store", type=Path, required=True, help="the results store")
+    export.add_argument("--out", type=Path, required=True, help="the CSV file to write")
+    summary = sub.add_parser("summary", help="count the jobs by suite, env, learner and status")
+    summary.add_argument("--store", type=Path, required=True, help="the results store")
+
+
+def _summary(rows: list[dict]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    counts: Counter[tuple[str, str, str, str]] = Counter(
+        (r["suite"], r["env"], r["label"] or r["learner"], r["status"]) for r in rows
+    )
+    groups = sorted({key[:3] for key in counts})
+    table = Table(title=f"{len(rows)} jobs", title_justify="left")
+    for column in ("suite", "env", "learner", "ok", "failed"):
+        table.add_column(column, justify="right" if column in ("ok", "failed") else "left")
+    for group in groups:
+        table.add_row(*group, str(counts[(*group, "ok")]), str(counts[(*group, "failed")]))
+    Console().print(table)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the chosen action; exit 2 when the store cannot be read."""
+    from harness.sweep.store import ResultsStore, StoreError
+
+    try:
+        with ResultsStore.open(args.store) as store:
+            if args.action == "export":
+                count = store.export_csv(args.out)
+                print(f"Wrote {count} rows of {args.store} to {args.out}.")
+            else:
+                _summary(store.rows())
+    except StoreError as exc:
+        print(f"harness results: error: {exc}", file=sys.stderr)
+        return 2
+    return 0

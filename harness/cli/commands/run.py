@@ -1,0 +1,176 @@
+"""``harness run``: run a sweep (a suite, or one given by flags) into a results store."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+from harness.options import OptionError, parse_assignments
+
+HELP = "Run a sweep of benchmark jobs into a SQLite results store, resuming where it stopped."
+
+_EPILOG = """\
+examples:
+  harness run --suite quick
+  harness run --suite my-suite.toml --store results/mine.sqlite --workers 2
+  harness run --envs gridworld --learners bc,fem --corruptions action-flip \\
+      --levels 0,2,4 --seeds 0-4 --opt fem.iterations=20
+  harness run --suite paper --executor ray --ray-address auto --job-timeout 1800
+
+Running the same command again skips the jobs already in the store.
+"""
+
+
+def _names(text: str) -> list[str]:
+    return [part.strip() for part in text.split(",") if part.strip()]
+
+
+def _integers(text: str) -> list[int]:
+    """Parse ``"0,2,4"`` and inclusive ranges ``"0-4"`` into a list of integers."""
+    values: list[int] = []
+    for part in _names(text):
+        low, dash, high = part.partition("-")
+        try:
+            values.extend(range(int(low), int(high) + 1) if dash else [int(part)])
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"'{text}' is not a list of integers like 0,2,4 or a range like 0-4."
+            ) from None
+    return values
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``harness run``."""
+    parser.epilog = _EPILOG
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    what = parser.add_argument_group("what to run (flags override the suite's keys)")
+    what.add_argument("--suite", help="a shipped suite's name or a suite TOML file")
+    what.add_argument("--name", help="suite name of a sweep given by flags (default: 'cli')")
+    what.add_argument("--envs", type=_names, help="environments, comma-separated")
+    what.add_argument("--learners", type=_names, help="learners (registry names), comma-separated")
+    what.add_argument("--corruptions", type=_names, help="corruptions, comma-separated")
+    what.add_argument(
+        "--levels", type=_integers, help="corrupted demonstrations per job: 0,2,4 or 0-4"
+    )
+    what.add_argument("--n-clean", type=_integers, help="clean demonstrations per job")
+    what.add_argument("--seeds", type=_integers, help="seeds: 0,1,2 or 0-9")
+    what.add_argument("--eval-episodes", type=int, help="evaluation episodes per job")
+    what.add_argument("--env-step-budget", type=int, help="environment steps a learner may take")
+    what.add_argument(
+        "--opt",
+        action="append",
+        default=[],
+        metavar="LEARNER.KEY=VALUE",
+        help="a learner option, by learner label; repeatable",
+    )
+    what.add_argument(
+        "--corruption-opt",
+        action="append",
+        default=[],
+        metavar="CORRUPTION.KEY=VALUE",
+        help="a corruption option; repeatable",
+    )
+    how = parser.add_argument_group("how to run it")
+    how.add_argument("--store", type=Path, help="results store (default: results/SUITE.sqlite)")
+    how.add_argument("--executor", choices=("local", "ray"), default="local")
+    how.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    how.add_argument("--ray-address", help="address of a running Ray cluster (e.g. 'auto')")
+    how.add_argument("--job-timeout", type=float, metavar="S", help="seconds one job may run")
+    how.add_argument(
+        "--retry-failed", action="store_true", help="run the jobs stored as failed again"
+    )
+    how.add_argument("--dry-run", action="store_true", help="list the jobs still to run and stop")
+    how.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _dotted(pairs: list[str], flag: str) -> dict[str, dict[str, str]]:
+    """Split ``["fem.lr=0.1"]`` into ``{"fem": {"lr": "0.1"}}``."""
+    grouped: dict[str, dict[str, str]] = defaultdict(dict)
+    for key, value in parse_assignments(pairs).items():
+        owner, dot, option = key.partition(".")
+        if not dot or not owner or not option:
+            raise OptionError(f"{flag} '{key}={value}' must look like NAME.KEY=VALUE.")
+        grouped[owner][option] = value
+    return dict(grouped)
+
+
+def build_spec(args: argparse.Namespace) -> Any:
+    """Return the :class:`~harness.sweep.spec.SweepSpec` the arguments describe."""
+    from harness.sweep.spec import SpecError, load_suite, spec_from_mapping
+
+    learner_options = _dotted(args.opt, "--opt")
+    corruption_options = _dotted(args.corruption_opt, "--corruption-opt")
+    if args.suite:
+        spec = load_suite(args.suite)
+        if args.name:
+            spec = spec.override(name=args.name)
+    else:
+        if not args.envs or not args.learners:
+            raise SpecError("Give --suite, or at least --envs and --learners.")
+        spec = spec_from_mapping(
+            {"name": args.name or "cli", "envs": args.envs, "learners": args.learners},
+            source="command line",
+        )
+    spec = spec.override(
+        envs=args.envs if args.suite else None,
+        learners=args.learners if args.suite else None,
+        corruptions=args.corruptions,
+        n_corrupted=args.levels,
+        n_clean=args.n_clean,
+        seeds=args.seeds,
+        eval_episodes=args.eval_episodes,
+        env_step_budget=args.env_step_budget,
+    )
+    if corruption_options:
+        merged = {k: dict(v) for k, v in spec.raw.get("corruption_options", {}).items()}
+        for name, options in corruption_options.items():
+            merged.setdefault(name, {}).update(options)
+        spec = spec.override(corruption_options=merged)
+    if learner_options:
+        spec = spec.with_options(learner_options)
+    return spec
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep; exit 0 if every job succeeded, 1 if some failed, 130 if interrupted."""
+    from rich.console import Console
+
+    from harness.sweep.executors import WorkerStartupError
+    from harness.sweep.runner import pending_jobs, print_summary, run_sweep
+    from harness.sweep.store import ResultsStore, StoreError
+
+    console = Console()
+    try:
+        spec = build_spec(args)
+        store = args.store or Path("results") / f"{spec.name}.sqlite"
+        if args.dry_run:
+            jobs = spec.jobs()
+            statuses: dict[str, str] = {}
+            if store.exists():
+                with ResultsStore.open(store) as existing:
+                    statuses = existing.statuses()
+            todo = pending_jobs(jobs, statuses, retry_failed=args.retry_failed)
+            for job in todo:
+                print(f"{job.key}  {job.describe()}")
+            print(f"{len(todo)} of {len(jobs)} jobs to run into {store}.")
+            return 0
+        summary = run_sweep(
+            spec,
+            store,
+            executor=args.executor,
+            workers=args.workers,
+            ray_address=args.ray_address,
+            job_timeout=args.job_timeout,
+            retry_failed=args.retry_failed,
+            console=console,
+            progress=not args.no_progress,
+        )
+    except (StoreError, ValueError, WorkerStartupError) as exc:
+        # SpecError and OptionError are ValueErrors; their messages name the file and key.
+        print(f"harness run: error: {exc}", file=sys.stderr)
+        return 2
+    print_summary(summary, console)
+    return summary.exit_code

@@ -1,0 +1,662 @@
+"""Demonstration datasets: sampling them from a policy, and their files on disk.
+
+Sampling. :func:`rollouts` runs any policy with the stable-baselines3
+``predict`` convention in a registered environment; :func:`generate` samples
+the environment's expert. Episode ``i`` starts from ``env.reset(seed=s_i)``
+with ``s_i = episode_seeds(seed, n)[i]``, and every environment here is a
+deterministic function of its reset seed and the actions, so each trajectory
+can be replayed (:func:`replay`) from its seed and actions alone. The seeds are
+drawn sequentially, so the first ``k`` episodes of ``n`` are the same for every
+``n >= k``.
+
+Trajectory conventions: imitation ``TrajectoryWithRew`` with observations
+``(T + 1, *obs_shape)``, actions ``(T, *act_shape)``, float64 rewards ``(T,)``,
+no infos, and ``terminal`` true when the episode ended in a terminal state of
+the MDP and false when the time limit cut it.
+
+Files. A dataset directory holds::
+
+    DIR/trajectories/   imitation's ``serialize.save`` format (HuggingFace datasets)
+    DIR/meta.json       env, seed, corrupted labels, sources, info, harness version,
+                        array dtypes and the SHA-256 of every trajectory file
+
+:func:`save` writes a temporary sibling directory and renames it into place, so
+``DIR`` is either complete or absent, and refuses to replace an existing
+directory unless asked. :func:`load` validates everything and raises
+:class:`DatasetError`, naming the file, the trajectory and the field. The same
+demonstrations give byte-identical files.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import shutil
+import uuid
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import gymnasium as gym
+import numpy as np
+
+import harness
+from harness.dataset import Demonstrations
+
+if TYPE_CHECKING:
+    from imitation.data.types import TrajectoryWithRew
+
+    from harness.envs.spec import EnvSpec
+    from harness.learner import Policy
+
+#: ``format`` field of ``meta.json``; bump the version on incompatible changes.
+FORMAT = "robust-il-harness/demonstrations"
+FORMAT_VERSION = 1
+META_FILE = "meta.json"
+TRAJECTORIES_DIR = "trajectories"
+
+
+class DatasetError(ValueError):
+    """A demonstration dataset on disk is missing, malformed or does not fit its task.
+
+    Attributes:
+        path: The offending file or directory.
+        trajectory: Index of the offending trajectory, if one is to blame.
+        field: The offending field (``"obs"``, ``"acts"``, ``"corrupted"``...), if any.
+
+    """
+
+    def __init__(
+        self,
+        path: Path | str,
+        problem: str,
+        *,
+        trajectory: int | None = None,
+        field: str | None = None,
+    ) -> None:
+        self.path = Path(path)
+        self.trajectory = trajectory
+        self.field = field
+        where = [str(self.path)]
+        if trajectory is not None:
+            where.append(f"trajectory {trajectory}")
+        if field is not None:
+            where.append(f"field '{field}'")
+        super().__init__(f"{': '.join(where)}: {problem}")
+
+
+# --------------------------------------------------------------------------- sampling
+
+
+def episode_seeds(seed: int, n: int) -> list[int]:
+    """Return the reset seeds of the ``n`` episodes sampled with ``seed``."""
+    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
+    return [int(s) for s in rng.integers(0, 2**31, size=n)]
+
+
+def policy_seed(seed: int) -> int:
+    """Return the seed handed to the expert factory when sampling with ``seed``."""
+    return int(np.random.SeedSequence(seed).spawn(2)[0].generate_state(1)[0])
+
+
+def _episode(
+    env: gym.Env, policy: Policy, reset_seed: int, deterministic: bool, max_steps: int | None = None
+) -> TrajectoryWithRew:
+    from imitation.data.types import TrajectoryWithRew
+
+    obs, _ = env.reset(seed=reset_seed)
+    observations, actions, rewards = [obs], [], []
+    state, episode_start = None, np.ones(1, dtype=bool)
+    terminated = truncated = False
+    while not (terminated or truncated) and (max_steps is None or len(actions) < max_steps):
+        action, state = policy.predict(
+            np.asarray(obs)[None],
+            state=state,
+            episode_start=episode_start,
+            deterministic=deterministic,
+        )
+        episode_start = np.zeros(1, dtype=bool)
+        action = np.asarray(action)[0]
+        obs, reward, terminated, truncated, _ = env.step(action)
+        observations.append(obs)
+        actions.append(action)
+        rewards.append(reward)
+    return TrajectoryWithRew(
+        obs=np.asarray(observations),
+        acts=np.asarray(actions),
+        infos=None,
+        terminal=bool(terminated),
+        rews=np.asarray(rewards, dtype=np.float64),
+    )
+
+
+def rollouts(
+    spec: EnvSpec, policy: Policy, n: int, *, seed: int, deterministic: bool = False
+) -> list[TrajectoryWithRew]:
+    """Run ``policy`` for ``n`` episodes of ``spec``'s environment.
+
+    Works for any spec whose ``make_env`` returns an environment with the
+    Gymnasium API, and any policy with the stable-baselines3 ``predict``
+    convention. The policy's own randomness is its business (seed it).
+
+    Args:
+        spec: The environment.
+        policy: The policy, called on batches of one observation.
+        n: Number of episodes.
+        seed: Seed of the episodes' reset seeds (see :func:`episode_seeds`).
+        deterministic: Passed to ``predict``: greedy actions when true.
+
+    Returns:
+        One trajectory per episode, in order.
+
+    """
+    env = spec.make_env()
+    try:
+        return [_episode(env, policy, s, deterministic) for s in episode_seeds(seed, n)]
+    finally:
+        env.close()
+
+
+def generate(spec: EnvSpec, n: int, *, seed: int, deterministic: bool = False) -> Demonstrations:
+    """Sample ``n`` expert demonstrations of ``spec``, reproducibly.
+
+    The expert is ``spec.load_expert(policy_seed(seed))``; actions are sampled
+    from its stochastic policy unless ``deterministic``. ``info`` records the
+    episodes' reset seeds under ``"episode_seeds"``. Specs of another ``kind``
+    (multi-agent) provide their own ``generate`` method, which this calls.
+
+    Args:
+        spec: The environment.
+        n: Number of demonstrations.
+        seed: Seed of everything random: the expert's sampling and the resets.
+        deterministic: Greedy expert actions instead of sampled ones.
+
+    """
+    if spec.kind != "gymnasium":
+        # Multi-agent specs sample joint episodes themselves, seeded the same way.
+        return spec.generate(n, seed=seed, deterministic=deterministic)
+    if n < 1:
+        raise ValueError(f"Need at least one demonstration, got n={n}.")
+    expert = spec.load_expert(policy_seed(seed))
+    trajectories = rollouts(spec, expert, n, seed=seed, deterministic=deterministic)
+    info = {
+        "policy": "expert",
+        "deterministic": deterministic,
+        "episode_seeds": episode_seeds(seed, n),
+    }
+    return Demonstrations(
+        tuple(trajectories), np.zeros(n, dtype=bool), spec.name, seed, ("expert",) * n, info
+    )
+
+
+class _Scripted:
+    """A policy that plays a fixed action sequence."""
+
+    def __init__(self, actions: np.ndarray) -> None:
+        self._actions = iter(np.asarray(actions))
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        return np.asarray([next(self._actions)]), state
+
+
+def replay(spec: EnvSpec, actions: np.ndarray, reset_seed: int) -> TrajectoryWithRew:
+    """Replay ``actions`` from ``env.reset(seed=reset_seed)`` and return the trajectory.
+
+    Stops when the episode ends or the actions run out, whichever is first.
+    """
+    env = spec.make_env()
+    try:
+        return _episode(env, _Scripted(actions), reset_seed, True, max_steps=len(actions))
+    finally:
+        env.close()
+
+
+# --------------------------------------------------------------------------- files
+
+
+@contextlib.contextmanager
+def _quiet_datasets() -> Iterator[None]:
+    """Silence the progress bars of HuggingFace datasets (imitation's storage)."""
+    import datasets
+
+    was_enabled = datasets.is_progress_bar_enabled()
+    datasets.disable_progress_bars()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            datasets.enable_progress_bars()
+
+
+def _digests(root: Path) -> dict[str, str]:
+    """SHA-256 of every file under ``root/trajectories``, keyed by relative POSIX path."""
+    base = root / TRAJECTORIES_DIR
+    files = sorted(p for p in base.rglob("*") if p.is_file())
+    return {
+        p.relative_to(root).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest() for p in files
+    }
+
+
+def _json_default(value: Any) -> Any:
+    # Corruptions record NumPy scalars and arrays in `info`; store them as JSON numbers/lists.
+    if isinstance(value, np.ndarray | np.generic):
+        return value.tolist()
+    raise TypeError(f"{type(value).__name__} is not JSON-serializable")
+
+
+def save(demos: Demonstrations, path: Path | str, *, overwrite: bool = False) -> Path:
+    """Write ``demos`` to the dataset directory ``path``, atomically.
+
+    The trajectories are checked first (:func:`validate` without a task), so
+    malformed data never reaches the disk.
+
+    Args:
+        demos: The demonstrations.
+        path: The directory to create.
+        overwrite: Replace an existing dataset at ``path`` (still atomically).
+
+    Returns:
+        ``path``.
+
+    Raises:
+        FileExistsError: ``path`` exists and ``overwrite`` is false.
+        DatasetError: The demonstrations are malformed.
+
+    """
+    from imitation.data import serialize
+
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise FileExistsError(f"{path} already exists; refusing to overwrite it.")
+    validate(demos.trajectories, path / TRAJECTORIES_DIR)
+    try:
+        info = json.loads(json.dumps(dict(demos.info), default=_json_default))
+    except TypeError as exc:
+        raise DatasetError(
+            path / META_FILE, f"is not JSON-serializable: {exc}", field="info"
+        ) from exc
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # A sibling on the same file system, so the final rename is atomic.
+    tmp = path.parent / f".{path.name}.partial-{uuid.uuid4().hex[:12]}"
+    try:
+        tmp.mkdir()
+        with _quiet_datasets():
+            serialize.save(tmp / TRAJECTORIES_DIR, demos.trajectories)
+        first = demos.trajectories[0]
+        meta = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "harness_version": harness.__version__,
+            "env": demos.env,
+            "seed": demos.seed,
+            "n_trajectories": len(demos),
+            "n_transitions": demos.n_transitions,
+            "corrupted": [bool(c) for c in demos.corrupted],
+            "sources": list(demos.sources),
+            "info": info,
+            "dtypes": {"obs": first.obs.dtype.str, "acts": first.acts.dtype.str},
+            "files": _digests(tmp),
+        }
+        (tmp / META_FILE).write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
+        if path.exists():
+            old = path.parent / f".{path.name}.replaced-{uuid.uuid4().hex[:12]}"
+            os.rename(path, old)
+            os.rename(tmp, path)
+            shutil.rmtree(old)
+        else:
+            os.rename(tmp, path)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return path
+
+
+_REQUIRED_META = (
+    "format",
+    "format_version",
+    "env",
+    "seed",
+    "n_trajectories",
+    "corrupted",
+    "sources",
+    "info",
+    "dtypes",
+    "files",
+)
+
+
+def _read_meta(path: Path) -> dict[str, Any]:
+    meta_path = path / META_FILE
+    if not path.is_dir():
+        raise DatasetError(path, "no such dataset directory.")
+    if not meta_path.is_file():
+        raise DatasetError(
+            meta_path,
+            "missing: not a harness dataset directory (import an imitation dataset "
+            "with `harness demos ENV --from-imitation DIR --out NEW`).",
+        )
+    try:
+        meta = json.loads(meta_path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise DatasetError(meta_path, f"is not valid JSON ({exc}).") from exc
+    for key in _REQUIRED_META:
+        if key not in meta:
+            raise DatasetError(meta_path, "missing.", field=key)
+    if meta["format"] != FORMAT or meta["format_version"] != FORMAT_VERSION:
+        raise DatasetError(
+            meta_path,
+            f"format {meta['format']!r} version {meta['format_version']!r}; this harness "
+            f"reads {FORMAT!r} version {FORMAT_VERSION}.",
+            field="format",
+        )
+    return meta
+
+
+def _check_files(path: Path, meta: dict[str, Any]) -> None:
+    for relative, digest in sorted(meta["files"].items()):
+        file = path / relative
+        if not file.is_file():
+            raise DatasetError(file, "missing (listed in meta.json).")
+        if hashlib.sha256(file.read_bytes()).hexdigest() != digest:
+            raise DatasetError(
+                file,
+                "SHA-256 differs from meta.json: the file is truncated or was changed after "
+                "it was written.",
+            )
+
+
+def _read_trajectories(
+    where: Path, dtypes: dict[str, str] | None = None
+) -> list[TrajectoryWithRew]:
+    """Read an imitation trajectory file or directory into plain ``TrajectoryWithRew`` objects."""
+    import jsonpickle
+    from imitation.data import huggingface_utils, serialize
+    from imitation.data.types import TrajectoryWithRew
+
+    try:
+        with _quiet_datasets():
+            raw = serialize.load(where)
+    except Exception as exc:  # datasets/pyarrow/numpy raise many types for unreadable data
+        raise DatasetError(where, f"cannot be read as imitation trajectories ({exc}).") from exc
+    encoded = (
+        raw.dataset["infos"]
+        if isinstance(raw, huggingface_utils.TrajectoryDatasetSequence)
+        else None
+    )
+    trajectories = []
+    for i in range(len(raw)):
+        try:
+            t = raw[i]
+        except Exception as exc:
+            raise DatasetError(where, f"cannot be read ({exc}).", trajectory=i) from exc
+        if not isinstance(t, TrajectoryWithRew):
+            raise DatasetError(
+                where,
+                "has no rewards; the harness needs TrajectoryWithRew.",
+                trajectory=i,
+                field="rews",
+            )
+        if encoded is not None:
+            # Saving turns `infos=None` into one "{}" per step; turn it back.
+            steps = encoded[i]
+            infos = (
+                None
+                if all(s == "{}" for s in steps)
+                else np.array([jsonpickle.decode(s) for s in steps])
+            )
+        else:
+            infos = t.infos
+        obs, acts = np.asarray(t.obs), np.asarray(t.acts)
+        if dtypes is not None:
+            # Arrow lists come back as float64/int64; restore the dtypes that were saved.
+            obs, acts = obs.astype(dtypes["obs"]), acts.astype(dtypes["acts"])
+        try:
+            trajectories.append(
+                TrajectoryWithRew(
+                    obs=obs,
+                    acts=acts,
+                    infos=infos,
+                    terminal=bool(t.terminal),
+                    rews=np.asarray(t.rews, dtype=np.float64),
+                )
+            )
+        except ValueError as exc:
+            raise DatasetError(where, str(exc), trajectory=i) from exc
+    return trajectories
+
+
+def _first_bad_step(values: np.ndarray) -> int | None:
+    """Index of the first step holding NaN or infinity, or ``None``."""
+    if not np.issubdtype(values.dtype, np.floating):
+        return None
+    bad = ~np.isfinite(values.reshape(len(values), -1)).all(axis=1)
+    return int(np.argmax(bad)) if bad.any() else None
+
+
+def _outside(space: gym.Space, values: np.ndarray) -> int | None:
+    """Index of the first element of ``values`` outside ``space``, or ``None``."""
+    if isinstance(space, gym.spaces.Discrete):
+        ints = values.astype(np.int64)
+        bad = (ints != values) | (ints < space.start) | (ints >= space.start + space.n)
+    elif isinstance(space, gym.spaces.Box):
+        flat = values.reshape(len(values), -1)
+        bad = ((flat < space.low.reshape(-1)) | (flat > space.high.reshape(-1))).any(axis=1)
+    else:
+        bad = np.array([not space.contains(v) for v in values], dtype=bool)
+    return int(np.argmax(bad)) if bad.any() else None
+
+
+def validate(
+    trajectories: Sequence[TrajectoryWithRew], where: Path | str, spec: EnvSpec | None = None
+) -> None:
+    """Check demonstrations, raising :class:`DatasetError` on the first problem.
+
+    Always: at least one trajectory; every trajectory non-empty, with finite
+    observations, actions and rewards, and the same per-step shapes and dtypes
+    as the first. With ``spec``: observation and action shapes match its
+    spaces, actions lie in the action space, and discrete observations in the
+    observation space. (Box observations are only checked for shape: some
+    environments, LunarLander's among them, leave their declared bounds.)
+
+    Args:
+        trajectories: The trajectories.
+        where: The file or directory named in errors.
+        spec: The environment the demonstrations must fit.
+
+    """
+    where = Path(where)
+    if len(trajectories) == 0:
+        raise DatasetError(where, "holds no trajectories.")
+    spaces = spec.spaces if spec is not None else None
+    ref = trajectories[0]
+    for i, t in enumerate(trajectories):
+        if len(t.acts) == 0:
+            raise DatasetError(where, "is empty (no actions).", trajectory=i, field="acts")
+        for name in ("obs", "acts", "rews"):
+            values = np.asarray(getattr(t, name))
+            if not (np.issubdtype(values.dtype, np.number) or values.dtype == bool):
+                raise DatasetError(
+                    where, f"has non-numeric dtype {values.dtype}.", trajectory=i, field=name
+                )
+            step = _first_bad_step(values)
+            if step is not None:
+                raise DatasetError(
+                    where, f"contains NaN or infinity at step {step}.", trajectory=i, field=name
+                )
+        for name in ("obs", "acts"):
+            values, first = np.asarray(getattr(t, name)), np.asarray(getattr(ref, name))
+            if values.shape[1:] != first.shape[1:] or values.dtype != first.dtype:
+                raise DatasetError(
+                    where,
+                    f"per-step shape {values.shape[1:]} and dtype {values.dtype} differ from "
+                    f"trajectory 0's {first.shape[1:]} and {first.dtype}.",
+                    trajectory=i,
+                    field=name,
+                )
+        if spaces is None:
+            continue
+        for name, space in zip(("obs", "acts"), spaces, strict=True):
+            values = np.asarray(getattr(t, name))
+            if values.shape[1:] != space.shape:
+                raise DatasetError(
+                    where,
+                    f"per-step shape {values.shape[1:]} does not match {spec.name}'s "
+                    f"{'observation' if name == 'obs' else 'action'} space {space} "
+                    f"(shape {space.shape}).",
+                    trajectory=i,
+                    field=name,
+                )
+            if name == "acts" or not isinstance(space, gym.spaces.Box):
+                step = _outside(space, values)
+                if step is not None:
+                    raise DatasetError(
+                        where,
+                        f"value {values[step].tolist()} at step {step} is outside {space}.",
+                        trajectory=i,
+                        field=name,
+                    )
+
+
+def _registered_spec(env: str) -> EnvSpec | None:
+    from harness import plugins
+
+    return plugins.get_env(env) if env in plugins.envs.names() else None
+
+
+def load(path: Path | str, spec: EnvSpec | None = None) -> Demonstrations:
+    """Read and validate the dataset directory ``path``.
+
+    Args:
+        path: A directory written by :func:`save`.
+        spec: The environment the data must fit; by default the registered
+            environment named in ``meta.json`` (if it is installed; otherwise
+            only the checks that need no environment run).
+
+    Raises:
+        DatasetError: Anything is missing, truncated, malformed or does not
+            fit the environment; the message names the file, the trajectory
+            and the field.
+
+    """
+    path = Path(path)
+    meta = _read_meta(path)
+    meta_path = path / META_FILE
+    _check_files(path, meta)
+    if spec is not None and spec.name != meta["env"]:
+        raise DatasetError(
+            meta_path, f"holds demonstrations of '{meta['env']}', not '{spec.name}'.", field="env"
+        )
+    where = path / TRAJECTORIES_DIR
+    trajectories = _read_trajectories(where, meta["dtypes"])
+    for key in ("corrupted", "sources"):
+        if len(meta[key]) != len(trajectories):
+            raise DatasetError(
+                meta_path,
+                f"has {len(meta[key])} entries, but {where} holds "
+                f"{len(trajectories)} trajectories.",
+                field=key,
+            )
+    if meta["n_trajectories"] != len(trajectories):
+        raise DatasetError(
+            meta_path,
+            f"says {meta['n_trajectories']}, but {where} holds {len(trajectories)} trajectories.",
+            field="n_trajectories",
+        )
+    validate(trajectories, where, spec if spec is not None else _registered_spec(meta["env"]))
+    return Demonstrations(
+        tuple(trajectories),
+        np.asarray(meta["corrupted"], dtype=bool),
+        meta["env"],
+        meta["seed"],
+        tuple(meta["sources"]),
+        meta["info"],
+    )
+
+
+# --------------------------------------------------------------------------- imports
+
+
+def from_imitation(path: Path | str, spec: EnvSpec) -> Demonstrations:
+    """Import demonstrations that imitation's ``serialize.save`` wrote (any of its formats).
+
+    The trajectories are validated against ``spec`` and taken as clean expert
+    data; ``info`` records where they came from.
+
+    Raises:
+        DatasetError: The data cannot be read, lacks rewards or does not fit ``spec``.
+
+    """
+    path = Path(path)
+    if not path.exists():
+        raise DatasetError(path, "does not exist.")
+    trajectories = _read_trajectories(path)
+    validate(trajectories, path, spec)
+    info = {"imported_from": "imitation", "path": str(path)}
+    n = len(trajectories)
+    return Demonstrations(
+        tuple(trajectories), np.zeros(n, dtype=bool), spec.name, None, ("expert",) * n, info
+    )
+
+
+def from_minari(dataset: str | Path, spec: EnvSpec) -> Demonstrations:
+    """Import a Minari dataset, by local dataset id or by the path of its directory.
+
+    Needs ``minari`` 0.4.x (the last series for Gymnasium 0.29); nothing is
+    downloaded. Episode reset seeds that Minari recorded are kept in
+    ``info["episode_seeds"]``.
+
+    Raises:
+        DatasetError: The dataset cannot be found or read, is of another
+            environment, or does not fit ``spec``.
+        ModuleNotFoundError: Minari is not installed.
+
+    """
+    from imitation.data.types import TrajectoryWithRew
+
+    try:
+        import minari
+    except ModuleNotFoundError as exc:
+        raise ModuleNotFoundError(
+            "Importing Minari datasets needs minari 0.4.x: pip install 'minari==0.4.3'."
+        ) from exc
+    location = Path(dataset)
+    try:
+        if location.exists():
+            data = location / "data" if (location / "data").is_dir() else location
+            source = minari.MinariDataset(data)
+        else:
+            source = minari.load_dataset(str(dataset), download=False)
+    except Exception as exc:  # minari raises FileNotFoundError, KeyError, OSError (h5py)...
+        raise DatasetError(location, f"cannot be opened as a Minari dataset ({exc}).") from exc
+    gym_id = spec.gym_id.rpartition(":")[2]
+    if source.env_spec is not None and source.env_spec.id != gym_id:
+        raise DatasetError(
+            location, f"was recorded in {source.env_spec.id}, not {gym_id}.", field="env_spec"
+        )
+    trajectories, seeds = [], []
+    for i, episode in enumerate(source.iterate_episodes()):
+        try:
+            trajectories.append(
+                TrajectoryWithRew(
+                    obs=np.asarray(episode.observations),
+                    acts=np.asarray(episode.actions),
+                    infos=None,
+                    terminal=bool(np.asarray(episode.terminations)[-1])
+                    if episode.total_timesteps
+                    else False,
+                    rews=np.asarray(episode.rewards, dtype=np.float64),
+                )
+            )
+        except ValueError as exc:
+            raise DatasetError(location, str(exc), trajectory=i) from exc
+        seeds.append(episode.seed)
+    validate(trajectories, location, spec)
+    info: dict[str, Any] = {"imported_from": "minari", "dataset_id": source.spec.dataset_id}
+    if all(s is not None for s in seeds):
+        info["episode_seeds"] = [int(s) for s in seeds]
+    n = len(trajectories)
+    return Demonstrations(
+        tuple(trajectories), np.zeros(n, dtype=bool), spec.name, None, ("expert",) * n, info
+    )

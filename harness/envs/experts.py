@@ -1,0 +1,417 @@
+"""Trained reinforcement-learning experts of the classic-control and Box2D environments.
+
+Each expert is a stable-baselines3 agent (PPO, or sb3-contrib's TRPO like the
+paper's experts) with a stochastic categorical policy. Its training recipe,
+below, fixes the algorithm, every hyperparameter and the seed; the values
+follow rl-baselines3-zoo's tuned settings for these environments. The trained
+files ship as package data in ``harness/envs/experts/``:
+
+* ``<env>.zip``: the agent, as ``model.save`` wrote it;
+* ``<env>.json``: the record of the run: the recipe as used, library
+  versions, training wall time, and the observation-normalization statistics
+  when the recipe normalizes observations (``VecNormalize``; the agent only
+  ever sees normalized observations, so the expert applies them itself).
+
+Users and CI load these files and never retrain. ``harness expert train ENV``
+retrains one and overwrites its files; ``harness expert check`` holds each
+expert's greedy 100-episode mean to its bar (:data:`BARS`).
+
+The expert's randomness: :meth:`SB3Expert.predict` with ``deterministic=False``
+samples from the policy's action distribution with the expert's own NumPy
+generator (categorical policies), or with torch's generator reseeded from it
+inside ``fork_rng`` (other distributions). The same seed therefore gives the
+same actions, whatever else the process does with global random state.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import platform
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+
+if TYPE_CHECKING:  # SB3 imports torch; keep catalog imports light.
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+    from harness.envs.spec import EnvSpec
+
+#: Bar of ``harness expert check``: the least greedy mean return over 100 episodes.
+BARS: Mapping[str, float] = {
+    "gridworld": -8.0,
+    "cartpole": 475.0,
+    "mountaincar": -110.0,
+    "acrobot": -90.0,
+    "lunarlander": 200.0,
+}
+
+Algorithm = Literal["ppo", "trpo"]
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """How one expert is trained.
+
+    Attributes:
+        env: Registry name of the environment.
+        algo: ``"ppo"`` (stable-baselines3) or ``"trpo"`` (sb3-contrib).
+        n_timesteps: Total environment steps of training.
+        n_envs: Parallel training environments (``DummyVecEnv``, one process).
+        hyperparams: Keyword arguments of the algorithm's constructor; a value
+            ``"lin_X"`` is a schedule decaying linearly from ``X`` to 0.
+        normalize: Whether training wraps the environments in ``VecNormalize``
+            (observations and rewards; rewards are discounted with ``gamma``).
+        seed: Seed of the agent and of the training environments.
+        source: Where the hyperparameters come from.
+
+    """
+
+    env: str
+    algo: Algorithm
+    n_timesteps: int
+    n_envs: int
+    hyperparams: Mapping[str, Any] = field(default_factory=dict)
+    normalize: bool = False
+    seed: int = 0
+    source: str = "rl-baselines3-zoo hyperparams"
+
+
+RECIPES: Mapping[str, Recipe] = {
+    "cartpole": Recipe(
+        env="cartpole",
+        algo="ppo",
+        n_timesteps=100_000,
+        n_envs=8,
+        hyperparams={
+            "n_steps": 32,
+            "batch_size": 256,
+            "gae_lambda": 0.8,
+            "gamma": 0.98,
+            "n_epochs": 20,
+            "ent_coef": 0.0,
+            "learning_rate": "lin_0.001",
+            "clip_range": "lin_0.2",
+        },
+    ),
+    "mountaincar": Recipe(
+        env="mountaincar",
+        algo="trpo",
+        n_timesteps=100_000,
+        n_envs=2,
+        hyperparams={"n_steps": 1024, "n_critic_updates": 20},
+        normalize=True,
+    ),
+    "acrobot": Recipe(
+        env="acrobot",
+        algo="trpo",
+        n_timesteps=100_000,
+        n_envs=2,
+        hyperparams={"n_steps": 1024},
+        normalize=True,
+    ),
+    "lunarlander": Recipe(
+        env="lunarlander",
+        algo="ppo",
+        n_timesteps=1_000_000,
+        n_envs=16,
+        hyperparams={
+            "n_steps": 1024,
+            "batch_size": 64,
+            "gae_lambda": 0.98,
+            "gamma": 0.999,
+            "n_epochs": 4,
+            "ent_coef": 0.01,
+        },
+    ),
+}
+
+#: Package-data folder of the trained experts.
+EXPERTS_PACKAGE = "harness.envs"
+EXPERTS_FOLDER = "experts"
+
+
+@dataclass(frozen=True)
+class ObsNormalization:
+    """The observation normalization of ``VecNormalize``, frozen at the end of training.
+
+    Attributes:
+        mean: Running mean of the observations.
+        var: Running variance of the observations.
+        clip: Normalized observations are clipped to ``[-clip, clip]``.
+        epsilon: Added to the variance before the square root.
+
+    """
+
+    mean: np.ndarray
+    var: np.ndarray
+    clip: float = 10.0
+    epsilon: float = 1e-8
+
+    def __call__(self, observations: np.ndarray) -> np.ndarray:
+        """Normalize a batch of observations exactly as ``VecNormalize`` did."""
+        z = (np.asarray(observations, dtype=np.float64) - self.mean) / np.sqrt(
+            self.var + self.epsilon
+        )
+        return np.clip(z, -self.clip, self.clip).astype(np.float32)
+
+    def to_json(self) -> dict[str, Any]:
+        """Return a JSON-serializable record."""
+        return {
+            "mean": self.mean.tolist(),
+            "var": self.var.tolist(),
+            "clip": self.clip,
+            "epsilon": self.epsilon,
+        }
+
+    @classmethod
+    def from_json(cls, record: Mapping[str, Any]) -> ObsNormalization:
+        """Inverse of :meth:`to_json`."""
+        return cls(
+            np.asarray(record["mean"], dtype=np.float64),
+            np.asarray(record["var"], dtype=np.float64),
+            float(record["clip"]),
+            float(record["epsilon"]),
+        )
+
+
+class SB3Expert:
+    """A trained stable-baselines3 agent as a seeded :class:`~harness.learner.Policy`.
+
+    Args:
+        model: The trained agent.
+        normalization: Observation normalization the agent was trained under.
+        seed: Seed of the stochastic action sampling.
+
+    """
+
+    def __init__(
+        self, model: BaseAlgorithm, normalization: ObsNormalization | None, seed: int = 0
+    ) -> None:
+        self.model = model
+        self.normalization = normalization
+        self._rng = np.random.default_rng(seed)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        """Return actions for a batch of observations (SB3 convention)."""
+        import torch
+        from stable_baselines3.common.distributions import CategoricalDistribution
+
+        obs = np.asarray(observation)
+        if self.normalization is not None:
+            obs = self.normalization(obs)
+        if deterministic:
+            return self.model.predict(obs, state, episode_start, deterministic=True)
+        policy = self.model.policy
+        obs_tensor, vectorized = policy.obs_to_tensor(obs)
+        with torch.no_grad():
+            distribution = policy.get_distribution(obs_tensor)
+        if isinstance(distribution, CategoricalDistribution):
+            # Inverse-CDF sampling with NumPy: exact, seeded and cheaper than torch.
+            cdf = distribution.distribution.probs.numpy().cumsum(axis=1)
+            u = self._rng.random((len(cdf), 1)) * cdf[:, -1:]
+            actions = np.minimum((cdf <= u).sum(axis=1), cdf.shape[1] - 1)
+            return (actions if vectorized else actions[0]), state
+        torch_seed = int(self._rng.integers(2**63))
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(torch_seed)
+            return self.model.predict(obs, state, episode_start, deterministic=False)
+
+
+def _algorithm_class(algo: Algorithm) -> type[BaseAlgorithm]:
+    if algo == "ppo":
+        from stable_baselines3 import PPO
+
+        return PPO
+    if algo == "trpo":
+        from sb3_contrib import TRPO
+
+        return TRPO
+    raise ValueError(f"Unknown expert algorithm {algo!r}; expected 'ppo' or 'trpo'.")
+
+
+def expert_paths(name: str, folder: Path | None = None) -> tuple[Path, Path]:
+    """Return the ``(model zip, run record json)`` paths of expert ``name``.
+
+    Args:
+        name: Registry name of the environment.
+        folder: Folder holding the files; the package data folder by default.
+
+    """
+    if folder is None:
+        folder = Path(str(resources.files(EXPERTS_PACKAGE).joinpath(EXPERTS_FOLDER)))
+    return folder / f"{name}.zip", folder / f"{name}.json"
+
+
+@functools.cache
+def _load_model(zip_path: str, algo: Algorithm) -> BaseAlgorithm:
+    # Schedules are pickled closures; loading only needs `predict`, so they are
+    # replaced by constants (this also avoids cross-Python unpickling warnings).
+    custom_objects = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": 0.0}
+    return _algorithm_class(algo).load(zip_path, device="cpu", custom_objects=custom_objects)
+
+
+def read_record(name: str, folder: Path | None = None) -> dict[str, Any]:
+    """Return the run record of expert ``name`` (see the module docstring).
+
+    Raises:
+        FileNotFoundError: No trained expert of that name is stored.
+
+    """
+    zip_path, record_path = expert_paths(name, folder)
+    if not zip_path.is_file() or not record_path.is_file():
+        raise FileNotFoundError(
+            f"No trained expert for '{name}' in {zip_path.parent}; "
+            f"train one with `harness expert train {name}`."
+        )
+    return json.loads(record_path.read_text())
+
+
+def load_trained(name: str, seed: int = 0, folder: Path | None = None) -> SB3Expert:
+    """Load the stored expert of environment ``name``, seeded.
+
+    Args:
+        name: Registry name of the environment.
+        seed: Seed of the expert's stochastic action sampling.
+        folder: Folder holding the files; the package data folder by default.
+
+    """
+    record = read_record(name, folder)
+    zip_path, _ = expert_paths(name, folder)
+    model = _load_model(str(zip_path), record["recipe"]["algo"])
+    norm = record.get("obs_normalization")
+    return SB3Expert(model, None if norm is None else ObsNormalization.from_json(norm), seed)
+
+
+def load_expert(spec: EnvSpec, seed: int) -> SB3Expert:
+    """Expert factory of the trained environments' catalog entries."""
+    return load_trained(spec.name, seed)
+
+
+def _hyperparams(recipe: Recipe) -> dict[str, Any]:
+    kwargs: dict[str, Any] = {}
+    for key, value in recipe.hyperparams.items():
+        if isinstance(value, str) and value.startswith("lin_"):
+            kwargs[key] = _linear(float(value.removeprefix("lin_")))
+        else:
+            kwargs[key] = value
+    return kwargs
+
+
+def _linear(start: float) -> Callable[[float], float]:
+    # SB3 calls schedules with the remaining progress, from 1 down to 0.
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * start
+
+    return schedule
+
+
+def train(
+    spec: EnvSpec,
+    recipe: Recipe | None = None,
+    *,
+    folder: Path | None = None,
+    verbose: int = 0,
+    eval_episodes: int = 100,
+) -> dict[str, Any]:
+    """Train the expert of ``spec`` by its recipe and write its zip and run record.
+
+    Args:
+        spec: The environment.
+        recipe: The recipe; ``RECIPES[spec.name]`` by default.
+        folder: Where to write ``<env>.zip`` and ``<env>.json``; the package
+            data folder by default (replacing the committed expert).
+        verbose: stable-baselines3 verbosity (1 logs every update).
+        eval_episodes: Episodes of the greedy and the sampled evaluation
+            recorded under ``"evaluation"``.
+
+    Returns:
+        The run record written next to the model.
+
+    """
+    import sb3_contrib
+    import stable_baselines3
+    import torch
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    recipe = recipe or RECIPES[spec.name]
+    # One thread: the result does not depend on the machine's core count and
+    # training leaves the other cores to the rest of the machine.
+    torch.set_num_threads(1)
+    venv = make_vec_env(lambda: spec.make_env(), n_envs=recipe.n_envs, seed=recipe.seed)
+    if recipe.normalize:
+        venv = VecNormalize(venv, gamma=recipe.hyperparams.get("gamma", 0.99))
+    model = _algorithm_class(recipe.algo)(
+        "MlpPolicy",
+        venv,
+        seed=recipe.seed,
+        device="cpu",
+        verbose=verbose,
+        **_hyperparams(recipe),
+    )
+    start = time.perf_counter()
+    model.learn(total_timesteps=recipe.n_timesteps)
+    seconds = time.perf_counter() - start
+    normalization = None
+    if isinstance(venv, VecNormalize):
+        rms = venv.obs_rms
+        normalization = ObsNormalization(
+            rms.mean.copy(), rms.var.copy(), venv.clip_obs, venv.epsilon
+        )
+    venv.close()
+
+    zip_path, record_path = expert_paths(spec.name, folder)
+    zip_path.parent.mkdir(parents=True, exist_ok=True)
+    model.save(zip_path)
+    record = {
+        "env": spec.name,
+        "gym_id": spec.gym_id,
+        "recipe": dataclasses.asdict(recipe),
+        "policy": "MlpPolicy",
+        "train_seconds": round(seconds, 1),
+        "torch_threads": 1,
+        "versions": {
+            "stable_baselines3": stable_baselines3.__version__,
+            "sb3_contrib": sb3_contrib.__version__,
+            "torch": torch.__version__,
+            "python": platform.python_version(),
+        },
+        "obs_normalization": None if normalization is None else normalization.to_json(),
+    }
+    _load_model.cache_clear()
+    record["evaluation"] = evaluate_expert(
+        spec, load_trained(spec.name, 0, zip_path.parent), episodes=eval_episodes
+    )
+    record_path.write_text(json.dumps(record, indent=2) + "\n")
+    return record
+
+
+def evaluate_expert(
+    spec: EnvSpec, expert: Any, *, episodes: int = 100, seed: int = 0
+) -> dict[str, Any]:
+    """Return the greedy and the sampled mean returns (and deviations) of ``expert``.
+
+    Args:
+        spec: The environment.
+        expert: The expert policy.
+        episodes: Episodes of each evaluation.
+        seed: Seed of the environment resets.
+
+    """
+    from harness.evaluation import evaluate
+
+    result: dict[str, Any] = {"episodes": episodes, "seed": seed}
+    for mode, deterministic in (("greedy", True), ("sampled", False)):
+        returns = evaluate(
+            expert, spec, episodes=episodes, seed=seed, deterministic=deterministic
+        ).returns
+        result[f"{mode}_mean"] = round(float(returns.mean()), 3)
+        result[f"{mode}_std"] = round(float(returns.std()), 3)
+    return result

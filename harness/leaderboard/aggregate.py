@@ -1,0 +1,520 @@
+"""From result rows to every number a leaderboard shows.
+
+Rows are grouped into *boards*, one per environment, corruption and number of
+clean demonstrations. A board's columns are its corruption levels (the share
+of corrupted demonstrations); the jobs without corrupted demonstrations (run
+once per environment under the corruption ``"none"``) are the zero level of
+every board of their environment. In a board, each learner configuration
+(row ``label``) gets per level a :class:`Cell` (IQM normalized return over
+seeds with its 95% stratified-bootstrap interval), a robustness score over
+the levels, detection metrics if it weights demonstrations, and, for the
+reference learner (RM-ENT), its probability of improvement over each other
+learner.
+
+Every bootstrap is seeded from the names of what it measures (environment,
+corruption, learner, level), so the same rows give the same numbers, and
+adding a learner to a suite leaves the other learners' intervals unchanged.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import zlib
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from harness.leaderboard import stats
+from harness.leaderboard.rows import Run
+from harness.leaderboard.stats import NAN_INTERVAL, Interval
+
+#: Corruption name of the jobs without corrupted demonstrations (the sweep's zero level).
+NO_CORRUPTION = "none"
+#: Learner whose probability of improvement over every other learner is reported.
+REFERENCE_LEARNER = "rment"
+
+
+@dataclass(frozen=True, order=True)
+class Level:
+    """One corruption level: how many clean and corrupted demonstrations a job had.
+
+    Attributes:
+        n_clean: Clean demonstrations.
+        n_corrupted: Corrupted demonstrations.
+
+    """
+
+    n_clean: int
+    n_corrupted: int
+
+    @property
+    def share(self) -> float:
+        """``n_corrupted / (n_clean + n_corrupted)``."""
+        return self.n_corrupted / (self.n_clean + self.n_corrupted)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One learner at one level of a board.
+
+    Attributes:
+        learner: Learner label.
+        level: The corruption level.
+        n: Runs with a normalized return (the N of the IQM).
+        failed: Runs that failed.
+        normalized: IQM normalized return over seeds with its 95% interval.
+        mean_return: Mean over runs of the raw mean episode return.
+        seeds: Seeds of the successful runs.
+
+    """
+
+    learner: str
+    level: Level
+    n: int
+    failed: int
+    normalized: Interval
+    mean_return: float
+    seeds: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class DetectionCell:
+    """How well a weighting learner's weights found the corrupted demonstrations at one level.
+
+    Each metric is the mean over the runs where it is defined (precision needs
+    a dropped demonstration, recall a corrupted one, AUROC both kinds).
+
+    Attributes:
+        learner: Learner label.
+        level: The corruption level.
+        n: Successful runs that reported weights.
+        precision: Mean precision (``nan`` if defined in no run).
+        recall: Mean recall.
+        auroc: Mean AUROC.
+
+    """
+
+    learner: str
+    level: Level
+    n: int
+    precision: float
+    recall: float
+    auroc: float
+
+
+@dataclass(frozen=True)
+class Improvement:
+    """rliable's probability that the reference learner beats a baseline on a board.
+
+    Attributes:
+        learner: Label of the reference learner (X).
+        baseline: Label of the other learner (Y).
+        probability: ``P(X > Y)`` averaged over the levels both ran, with its interval.
+        levels: Number of levels (tasks) averaged over.
+
+    """
+
+    learner: str
+    baseline: str
+    probability: Interval
+    levels: int
+
+
+@dataclass(frozen=True)
+class Board:
+    """Everything measured for one environment, corruption and number of clean demonstrations.
+
+    Attributes:
+        env: Environment name.
+        corruption: Corruption name.
+        corruption_options: The corruption's options.
+        n_clean: Clean demonstrations of every job on the board.
+        levels: The levels, by increasing share.
+        learners: Learner labels, best robustness score first.
+        cells: Cells by ``(learner, level)``.
+        scores: Robustness score with its interval, by learner.
+        detection: Detection cells of the weighting learners, in learner then level order.
+        improvements: Probability of improvement of the reference learner over each other.
+
+    """
+
+    env: str
+    corruption: str
+    corruption_options: Mapping[str, Any]
+    n_clean: int
+    levels: tuple[Level, ...]
+    learners: tuple[str, ...]
+    cells: Mapping[tuple[str, Level], Cell]
+    scores: Mapping[str, Interval]
+    detection: tuple[DetectionCell, ...]
+    improvements: tuple[Improvement, ...]
+
+    @property
+    def best(self) -> str | None:
+        """The learner with the highest robustness score, ``None`` if no score is defined."""
+        first = self.learners[0] if self.learners else None
+        if first is None or math.isnan(self.scores[first].value):
+            return None
+        return first
+
+
+@dataclass(frozen=True)
+class Cost:
+    """What one learner cost on one environment, over all its successful runs.
+
+    Attributes:
+        env: Environment name.
+        learner: Learner label.
+        runs: Successful runs.
+        fit_seconds_mean: Mean fit wall time.
+        fit_seconds_max: Longest fit.
+        env_steps_mean: Mean environment steps used while fitting.
+        env_steps_max: Most environment steps one fit used.
+        env_step_budget: The budget the runs were given (``None`` if not recorded).
+
+    """
+
+    env: str
+    learner: str
+    runs: int
+    fit_seconds_mean: float
+    fit_seconds_max: float
+    env_steps_mean: float
+    env_steps_max: int
+    env_step_budget: int | None
+
+
+@dataclass(frozen=True)
+class LearnerInfo:
+    """Where a learner label comes from.
+
+    Attributes:
+        label: Learner label.
+        learner: Registry name.
+        options: Options given in the suite.
+        distribution: Distribution that provides it.
+        version: That distribution's version.
+
+    """
+
+    label: str
+    learner: str
+    options: Mapping[str, Any]
+    distribution: str
+    version: str
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The returns that map to normalized 0 and 1 in an environment's rows.
+
+    Recovered from the rows themselves (a least-squares line through their raw
+    and normalized returns), so they are the references the runs were scored
+    with, whatever the installed package says today.
+
+    Attributes:
+        env: Environment name.
+        random: Return of the uniform random policy (normalized 0).
+        expert: Return of the expert (normalized 1).
+
+    """
+
+    env: str
+    random: float
+    expert: float
+
+
+@dataclass(frozen=True)
+class Leaderboard:
+    """The aggregated numbers of one suite's rows.
+
+    Attributes:
+        suite: Suite name.
+        boards: Boards by environment, corruption and number of clean demonstrations.
+        costs: Costs by environment and learner.
+        learners: The learner labels, sorted.
+        references: Normalization references by environment.
+        versions: Versions recorded in the rows, by package (several if runs differed).
+        harness_versions: Harness versions that ran the jobs.
+        seeds: Seeds of the successful runs.
+        eval_episodes: Evaluation episodes per job (distinct values).
+        runs: Rows read.
+        failed: Rows whose job failed.
+
+    """
+
+    suite: str
+    boards: tuple[Board, ...]
+    costs: tuple[Cost, ...]
+    learners: tuple[LearnerInfo, ...]
+    references: tuple[Reference, ...]
+    versions: Mapping[str, tuple[str, ...]]
+    harness_versions: tuple[str, ...]
+    seeds: tuple[int, ...]
+    eval_episodes: tuple[int, ...]
+    runs: int
+    failed: int
+
+
+def bootstrap_seed(*parts: object) -> int:
+    """Return a stable seed made from names: the same parts always seed the same resamples."""
+    return zlib.crc32("|".join(str(p) for p in parts).encode())
+
+
+def _mean(values: Iterable[float]) -> float:
+    finite = [v for v in values if not math.isnan(v)]
+    return float(np.mean(finite)) if finite else float("nan")
+
+
+def _normalized(runs: Sequence[Run]) -> np.ndarray:
+    return np.array(
+        [r.normalized_return for r in runs if r.ok and not math.isnan(r.normalized_return)]
+    )
+
+
+def _cell(board_key: tuple, label: str, level: Level, runs: Sequence[Run], reps: int) -> Cell:
+    values = _normalized(runs)
+    ok = [r for r in runs if r.ok]
+    normalized = NAN_INTERVAL
+    if len(values):
+        seed = bootstrap_seed(*board_key, label, level.n_clean, level.n_corrupted)
+        normalized = stats.iqm_interval(values, seed=seed, reps=reps)
+    return Cell(
+        learner=label,
+        level=level,
+        n=len(values),
+        failed=len(runs) - len(ok),
+        normalized=normalized,
+        mean_return=_mean(r.mean_return for r in ok),
+        seeds=tuple(sorted(r.seed for r in ok)),
+    )
+
+
+def _detection(label: str, level: Level, runs: Sequence[Run]) -> DetectionCell:
+    weighted = [r for r in runs if r.ok and r.weighted]
+    return DetectionCell(
+        learner=label,
+        level=level,
+        n=len(weighted),
+        precision=_mean(r.precision for r in weighted),
+        recall=_mean(r.recall for r in weighted),
+        auroc=_mean(r.auroc for r in weighted),
+    )
+
+
+def _rank(scores: Mapping[str, Interval]) -> tuple[str, ...]:
+    def key(label: str) -> tuple[bool, float, str]:
+        value = scores[label].value
+        return (math.isnan(value), -value if not math.isnan(value) else 0.0, label)
+
+    return tuple(sorted(scores, key=key))
+
+
+def _board(
+    env: str,
+    corruption: str,
+    n_clean: int,
+    runs: Sequence[Run],
+    *,
+    reference_learner: str,
+    reps: int,
+) -> Board:
+    key = (env, corruption, n_clean)
+    levels = tuple(sorted({Level(r.n_clean, r.n_corrupted) for r in runs}, key=lambda v: v.share))
+    by_cell: dict[tuple[str, Level], list[Run]] = {}
+    for run in runs:
+        by_cell.setdefault((run.label, Level(run.n_clean, run.n_corrupted)), []).append(run)
+    labels = sorted({label for label, _ in by_cell})
+    cells = {k: _cell(key, k[0], k[1], v, reps) for k, v in sorted(by_cell.items())}
+    scores: dict[str, Interval] = {}
+    for label in labels:
+        curve = [cells[(label, lv)] for lv in levels if (label, lv) in cells]
+        curve = [cell for cell in curve if cell.n]
+        strata = [_normalized(by_cell[(label, c.level)]) for c in curve]
+        scores[label] = (
+            stats.robustness_score(
+                [c.level.share for c in curve],
+                strata,
+                seed=bootstrap_seed(*key, label, "robustness"),
+                reps=reps,
+            )
+            if curve
+            else NAN_INTERVAL
+        )
+    weighting = [label for label in labels if any(r.weighted for r in runs if r.label == label)]
+    detection = tuple(
+        _detection(label, lv, by_cell[(label, lv)])
+        for label in weighting
+        for lv in levels
+        if (label, lv) in by_cell
+    )
+    learner_of = {run.label: run.learner for run in runs}
+    improvements = []
+    for x in (lb for lb in labels if learner_of[lb] == reference_learner):
+        for y in (lb for lb in labels if learner_of[lb] != reference_learner):
+            shared = [lv for lv in levels if cells.get((x, lv)) and cells.get((y, lv))]
+            shared = [lv for lv in shared if cells[(x, lv)].n and cells[(y, lv)].n]
+            if not shared:
+                continue
+            probability = stats.probability_of_improvement(
+                [_normalized(by_cell[(x, lv)]) for lv in shared],
+                [_normalized(by_cell[(y, lv)]) for lv in shared],
+                seed=bootstrap_seed(*key, x, y, "improvement"),
+                reps=reps,
+            )
+            improvements.append(Improvement(x, y, probability, len(shared)))
+    options = next((r.corruption_options for r in runs if r.corruption == corruption), {})
+    return Board(
+        env=env,
+        corruption=corruption,
+        corruption_options=options,
+        n_clean=n_clean,
+        levels=levels,
+        learners=_rank(scores),
+        cells=cells,
+        scores=scores,
+        detection=detection,
+        improvements=tuple(improvements),
+    )
+
+
+def _costs(runs: Sequence[Run]) -> tuple[Cost, ...]:
+    groups: dict[tuple[str, str], list[Run]] = {}
+    for run in runs:
+        groups.setdefault((run.env, run.label), []).append(run)
+    costs = []
+    for (env, label), group in sorted(groups.items()):
+        ok = [r for r in group if r.ok]
+        budgets = [r.env_step_budget for r in group if r.env_step_budget is not None]
+        costs.append(
+            Cost(
+                env=env,
+                learner=label,
+                runs=len(ok),
+                fit_seconds_mean=_mean(r.fit_seconds for r in ok),
+                fit_seconds_max=max((r.fit_seconds for r in ok), default=float("nan")),
+                env_steps_mean=_mean(float(r.env_steps) for r in ok),
+                env_steps_max=max((r.env_steps for r in ok), default=0),
+                env_step_budget=max(budgets) if budgets else None,
+            )
+        )
+    return tuple(costs)
+
+
+def _reference(env: str, runs: Sequence[Run]) -> Reference | None:
+    pairs = sorted(
+        {
+            (r.normalized_return, r.mean_return)
+            for r in runs
+            if r.ok and not math.isnan(r.normalized_return) and not math.isnan(r.mean_return)
+        }
+    )
+    if len({n for n, _ in pairs}) < 2:
+        return None
+    normalized, raw = np.array(pairs).T
+    slope, intercept = np.polyfit(normalized, raw, 1)
+    return Reference(env, float(intercept), float(intercept + slope))
+
+
+def _learners(runs: Sequence[Run]) -> tuple[LearnerInfo, ...]:
+    first: dict[str, Run] = {}
+    for run in runs:
+        first.setdefault(run.label, run)
+    return tuple(
+        LearnerInfo(
+            label,
+            run.learner,
+            run.learner_options,
+            run.learner_distribution,
+            run.learner_version,
+        )
+        for label, run in sorted(first.items())
+    )
+
+
+def _versions(runs: Sequence[Run]) -> dict[str, tuple[str, ...]]:
+    seen: dict[str, set[str]] = {}
+    for run in runs:
+        for package, version in run.versions.items():
+            if version is not None:
+                seen.setdefault(package, set()).add(str(version))
+    return {package: tuple(sorted(v)) for package, v in sorted(seen.items())}
+
+
+def options_text(options: Mapping[str, Any]) -> str:
+    """Options as compact, key-sorted JSON (``{}`` when there are none)."""
+    return json.dumps(dict(options), sort_keys=True, separators=(",", ":"))
+
+
+def aggregate(
+    runs: Sequence[Run],
+    *,
+    reference_learner: str = REFERENCE_LEARNER,
+    reps: int = stats.DEFAULT_REPS,
+) -> Leaderboard:
+    """Compute every leaderboard number of one suite's runs.
+
+    Args:
+        runs: The parsed rows (see :mod:`harness.leaderboard.rows`), all of one suite.
+        reference_learner: Registry name of the learner compared with every other one.
+        reps: Bootstrap resamples per interval.
+
+    Raises:
+        ValueError: No rows, or rows of more than one suite.
+
+    """
+    if not runs:
+        raise ValueError("No result rows to make a leaderboard from.")
+    suites = sorted({r.suite for r in runs})
+    if len(suites) > 1:
+        raise ValueError(
+            f"The rows belong to several suites ({', '.join(suites)}); "
+            f"make one leaderboard per suite (--suite NAME)."
+        )
+    runs = sorted(runs, key=lambda r: r.job_key)
+    boards = []
+    for env in sorted({r.env for r in runs}):
+        env_runs = [r for r in runs if r.env == env]
+        corruptions = sorted({r.corruption for r in env_runs} - {NO_CORRUPTION})
+        for corruption in corruptions or [NO_CORRUPTION]:
+            for n_clean in sorted({r.n_clean for r in env_runs if r.corruption == corruption}):
+                members = [
+                    r
+                    for r in env_runs
+                    if r.n_clean == n_clean
+                    and (
+                        r.corruption == corruption
+                        or (r.corruption == NO_CORRUPTION and r.n_corrupted == 0)
+                    )
+                ]
+                boards.append(
+                    _board(
+                        env,
+                        corruption,
+                        n_clean,
+                        members,
+                        reference_learner=reference_learner,
+                        reps=reps,
+                    )
+                )
+    references = tuple(
+        ref
+        for env in sorted({r.env for r in runs})
+        if (ref := _reference(env, [r for r in runs if r.env == env])) is not None
+    )
+    return Leaderboard(
+        suite=suites[0],
+        boards=tuple(boards),
+        costs=_costs(runs),
+        learners=_learners(runs),
+        references=references,
+        versions=_versions(runs),
+        harness_versions=tuple(sorted({r.harness_version for r in runs if r.harness_version})),
+        seeds=tuple(sorted({r.seed for r in runs if r.ok})),
+        eval_episodes=tuple(sorted({r.episodes for r in runs if r.ok and r.episodes})),
+        runs=len(runs),
+        failed=sum(not r.ok for r in runs),
+    )

@@ -1,0 +1,285 @@
+"""A suite's leaderboard directory: README, tables, plots and data, from result rows.
+
+:func:`render` is a pure function from raw rows (and optionally the RM-ENT
+grid-world results) to the files of the directory, as bytes; :func:`write`
+puts them on disk. The directory holds the rows it was made from
+(``rows.csv``), so ``harness leaderboard --rows rows.csv --out .`` run inside
+it regenerates every file byte for byte.
+
+Layout::
+
+    README.md          summary, setup (normalization, budgets, versions), links
+    boards/*.md        per environment and corruption: returns, detection, improvement
+    plots/*.png        per environment and corruption: normalized return vs share
+    detection.md       detection metrics of the learners that weight demonstrations
+    improvement.md     probability of improvement of RM-ENT over each baseline
+    cost.md            fit seconds and environment steps
+    cells.csv  scores.csv  detection.csv  improvement.csv  cost.csv  leaderboard.json
+    rows.csv           the raw rows
+    gridworld_paper.md / .json    the paper's grid-world table, when given
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from harness.leaderboard import gridworld_paper, plots, tables
+from harness.leaderboard.aggregate import REFERENCE_LEARNER, Board, Leaderboard, aggregate
+from harness.leaderboard.rows import parse_rows, rows_csv
+from harness.leaderboard.stats import DEFAULT_REPS, SHARE_RANGE
+
+ROWS_FILE = "rows.csv"
+GRIDWORLD_FILE = "gridworld_paper.json"
+#: Subdirectories whose files are all generated (stale ones are removed).
+GENERATED_DIRS = ("boards", "plots")
+
+_STATISTICS = (
+    "Cells show the interquartile mean (IQM) over seeds of the normalized return "
+    "with its 95% stratified-bootstrap confidence interval (rliable's method: "
+    f"{DEFAULT_REPS:,} resamples of the seeds within each level, percentile interval) and N, "
+    "the number of seeds; R is the raw mean return over those seeds."
+)
+_ROBUSTNESS = (
+    "Robustness is the area under the IQM normalized-return curve over corruption shares "
+    f"{SHARE_RANGE[0]:g} to {SHARE_RANGE[1]:g}, divided by the width of that range: "
+    "1 = the expert's return at every share, 0 = the random policy's. The curve joins the "
+    f"measured shares by straight lines and is cut at {SHARE_RANGE[1]:g} by interpolating "
+    "between its neighbours; a learner without a level at share 0 and one at or beyond "
+    f"{SHARE_RANGE[1]:g} has no score (—). Its interval resamples seeds within every level. "
+    "Rows are ranked by it."
+)
+_IMPROVEMENT = (
+    "P(X > Y) is rliable's probability of improvement: per level, the chance that a random "
+    "seed of X has a higher normalized return than a random seed of Y (ties count half), "
+    "averaged over the levels both ran; the interval resamples X's and Y's seeds "
+    "independently within each level. 0.5 means no difference."
+)
+
+
+def _link(text: str, target: str) -> str:
+    return f"[{text}]({target})"
+
+
+def _regenerate_command(gridworld: bool) -> str:
+    extra = f" --gridworld {GRIDWORLD_FILE}" if gridworld else ""
+    return f"harness leaderboard --rows {ROWS_FILE}{extra} --out ."
+
+
+def _board_markdown(board: Board, slug: str, reference: str) -> str:
+    parts = [
+        f"# {tables.board_title(board)}",
+        "",
+        f"Corruption options: `{tables.options_text(board.corruption_options)}`. "
+        f"{_STATISTICS} {_ROBUSTNESS}",
+        "",
+        tables.returns_markdown(board),
+        f"![{tables.board_title(board)}](../plots/{slug}.png)",
+        "",
+    ]
+    if board.detection:
+        parts += ["## Detection", "", tables.detection_markdown(board)]
+    if board.improvements:
+        parts += [
+            f"## Probability of improvement of `{reference}`",
+            "",
+            _IMPROVEMENT,
+            "",
+            tables.improvement_markdown([board]),
+        ]
+    return "\n".join(parts)
+
+
+def _setup_markdown(leaderboard: Leaderboard) -> str:
+    levels = sorted({(v.n_clean, v.n_corrupted) for b in leaderboard.boards for v in b.levels})
+    n_clean = sorted({c for c, _ in levels})
+    n_corrupted = sorted({k for _, k in levels})
+    references = tables.markdown_table(
+        ["env", "R_random (0)", "R_expert (1)"],
+        [
+            [r.env, tables.fmt_return(r.random), tables.fmt_return(r.expert)]
+            for r in leaderboard.references
+        ],
+    )
+    learners = tables.markdown_table(
+        ["label", "learner", "distribution", "options"],
+        [
+            [
+                f"`{i.label}`",
+                i.learner,
+                f"{i.distribution} {i.version}".strip() or tables.MISSING,
+                f"`{tables.options_text(i.options)}`",
+            ]
+            for i in leaderboard.learners
+        ],
+    )
+    budgets = sorted(
+        {(c.env, c.env_step_budget) for c in leaderboard.costs if c.env_step_budget is not None}
+    )
+    budget_text = (
+        ", ".join(f"{env} {budget:,}" for env, budget in budgets) if budgets else "not recorded"
+    )
+    episodes = ", ".join(str(e) for e in leaderboard.eval_episodes) or "not recorded"
+    versions = tables.markdown_table(
+        ["package", "version"],
+        [[package, ", ".join(v)] for package, v in leaderboard.versions.items()],
+    )
+    return "\n".join(
+        [
+            "## Setup",
+            "",
+            f"- Demonstrations per job: {', '.join(map(str, n_clean))} clean plus "
+            f"{', '.join(map(str, n_corrupted))} corrupted (the levels).",
+            f"- Seeds: {', '.join(map(str, leaderboard.seeds))}; "
+            f"evaluation episodes per job: {episodes}.",
+            f"- Environment-step budget of interactive learners: {budget_text} "
+            "(steps actually used: [cost.md](cost.md)).",
+            f"- Rows: {leaderboard.runs}, of which {leaderboard.failed} failed.",
+            "",
+            f"Normalized return = {tables.NORMALIZATION}, with the reference returns the "
+            "rows were scored with (recovered from their raw and normalized returns):",
+            "",
+            references,
+            "Learners:",
+            "",
+            learners,
+            "Package versions recorded in the rows:",
+            "",
+            versions,
+        ]
+    )
+
+
+def _readme(leaderboard: Leaderboard, slugs: list[str], gridworld: bool, reference: str) -> str:
+    suite = leaderboard.suite
+    board_links = [f"boards/{slug}.md" for slug in slugs]
+    lines = [
+        f"# Leaderboard: suite `{suite}`",
+        "",
+        f"Made from the {leaderboard.runs} result rows in {_link(ROWS_FILE, ROWS_FILE)}: "
+        f"`harness bench --suite {suite}` runs the suite into a results store and writes "
+        f"this directory (`harness leaderboard --store STORE --suite {suite} --out DIR` "
+        "does the second step for any store). "
+        f"Inside this directory, `{_regenerate_command(gridworld)}` "
+        "regenerates every file byte for byte from the rows.",
+        "",
+        "## Summary",
+        "",
+        f"Best learner per environment and corruption by robustness score. {_ROBUSTNESS}",
+        "",
+        tables.summary_markdown(leaderboard, board_links),
+        "## Tables and plots",
+        "",
+    ]
+    for board, slug, link in zip(leaderboard.boards, slugs, board_links, strict=True):
+        lines.append(
+            f"- {_link(tables.board_title(board), link)} · {_link('plot', f'plots/{slug}.png')}"
+        )
+    lines += [
+        f"- {_link('Detection of corrupted demonstrations', 'detection.md')}",
+        f"- {_link(f'Probability of improvement of {reference}', 'improvement.md')}",
+        f"- {_link('Cost: fit seconds and environment steps', 'cost.md')}",
+    ]
+    if gridworld:
+        lines.append(f"- {_link('The paper grid-world table', 'gridworld_paper.md')}")
+    data = [*tables.CSV_FILES, "leaderboard.json", ROWS_FILE]
+    lines += [
+        "- Data: " + ", ".join(_link(name, name) for name in data),
+        "",
+        _setup_markdown(leaderboard),
+    ]
+    return "\n".join(lines)
+
+
+def _section(title: str, intro: str, body: str) -> str:
+    return f"# {title}\n\n{intro}\n\n{body}"
+
+
+def render(
+    rows: Iterable[Mapping[str, Any]],
+    *,
+    source: str = ROWS_FILE,
+    gridworld: Mapping[str, Any] | None = None,
+    reference_learner: str = REFERENCE_LEARNER,
+) -> dict[str, bytes]:
+    """Return every file of a leaderboard directory by relative path.
+
+    Args:
+        rows: Raw result rows of one suite (CSV strings or store values).
+        source: Where the rows come from, for error messages.
+        gridworld: A validated grid-world results document
+            (:func:`harness.leaderboard.gridworld_paper.load`), or ``None``.
+        reference_learner: Registry name of the learner compared with the others.
+
+    """
+    rows = list(rows)
+    leaderboard = aggregate(parse_rows(rows, source), reference_learner=reference_learner)
+    slugs = tables.board_slugs(leaderboard.boards)
+    colors = plots.learner_colors([info.label for info in leaderboard.learners])
+    files: dict[str, str | bytes] = {
+        "README.md": _readme(leaderboard, slugs, gridworld is not None, reference_learner),
+        ROWS_FILE: rows_csv(rows),
+        "leaderboard.json": tables.leaderboard_json(leaderboard),
+    }
+    for board, slug in zip(leaderboard.boards, slugs, strict=True):
+        files[f"boards/{slug}.md"] = _board_markdown(board, slug, reference_learner)
+        files[f"plots/{slug}.png"] = plots.board_png(board, colors)
+    detecting = [b for b in leaderboard.boards if b.detection]
+    files["detection.md"] = _section(
+        "Detection of corrupted demonstrations",
+        "For learners that weight demonstrations: a demonstration counts as dropped when its "
+        "weight is at most 1e-6. Precision = share of dropped demonstrations that are "
+        "corrupted, recall = share of corrupted ones dropped, AUROC = probability that a "
+        "corrupted demonstration has a lower weight than a clean one (ties half). Each is "
+        "the mean over the N seeds where it is defined (— where it never is).",
+        "\n".join(
+            f"## {tables.board_title(b)}\n\n{tables.detection_markdown(b)}" for b in detecting
+        )
+        or "No learner in these rows weights demonstrations.\n",
+    )
+    files["improvement.md"] = _section(
+        f"Probability of improvement of `{reference_learner}`",
+        _IMPROVEMENT,
+        tables.improvement_markdown(leaderboard.boards)
+        if any(b.improvements for b in leaderboard.boards)
+        else f"No rows of `{reference_learner}` beside another learner.\n",
+    )
+    files["cost.md"] = _section(
+        "Cost",
+        "Wall time of the fit (seconds, on the machine that ran the rows) and environment "
+        "steps the learner took while fitting (0 for learners that only read "
+        "demonstrations), over the successful runs of every level and corruption.",
+        tables.cost_markdown(leaderboard),
+    )
+    for name, (records, header) in tables.CSV_FILES.items():
+        files[name] = tables.records_csv(records(leaderboard), header)
+    if gridworld is not None:
+        files[GRIDWORLD_FILE] = gridworld_paper.to_json(gridworld)
+        files["gridworld_paper.md"] = gridworld_paper.to_markdown(gridworld)
+    return {
+        path: content if isinstance(content, bytes) else content.encode("utf-8")
+        for path, content in sorted(files.items())
+    }
+
+
+def write(files: Mapping[str, bytes], out: str | Path) -> list[Path]:
+    """Write rendered files under ``out``; generated subdirectories lose their stale files.
+
+    Returns:
+        The paths written, in order.
+
+    """
+    out = Path(out)
+    for name in GENERATED_DIRS:
+        folder = out / name
+        if folder.is_dir():
+            shutil.rmtree(folder)
+    written = []
+    for relative, content in files.items():
+        path = out / relative
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(content)
+        written.append(path)
+    return written

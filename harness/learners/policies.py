@@ -1,0 +1,189 @@
+"""The policy every baseline learns: a softmax over actions from a small tanh network.
+
+Ho et al. (2016), whose settings the RM-ENT paper reuses, give BC, FEM and
+GTAL the same policy: observations standardized with the expert data's mean
+and standard deviation (fixed, never updated), two hidden layers of 100 tanh
+units, and a softmax over the discrete actions.
+
+Training uses a stable-baselines3 ``ActorCriticPolicy`` built with
+:func:`actor_critic_kwargs` (imitation's BC and the TRPO/PPO inner loop both
+need one). The fitted actor is then copied into a :class:`SoftmaxPolicy`: a
+NumPy network that is small to pickle, fast on one CPU core and samples from
+its own seeded generator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
+
+from harness.learners.transitions import encode_observations
+
+
+@dataclass(frozen=True)
+class Standardization:
+    """Fixed per-dimension statistics of encoded observations.
+
+    Attributes:
+        mean: Mean of each encoded dimension, shape ``(d,)``.
+        std: Standard deviation of each dimension, shape ``(d,)``; constant
+            dimensions get 1 so that they are centred but not blown up.
+
+    """
+
+    mean: np.ndarray
+    std: np.ndarray
+
+    @classmethod
+    def fit(cls, observations: np.ndarray, space: gym.Space) -> Standardization:
+        """Measure the statistics of ``observations`` (raw, as the env emits them)."""
+        x = encode_observations(observations, space)
+        std = x.std(axis=0)
+        return cls(x.mean(axis=0), np.where(std < 1e-8, 1.0, std))
+
+    def __call__(self, encoded: np.ndarray) -> np.ndarray:
+        """Standardize encoded observations ``(N, d)``."""
+        return (encoded - self.mean) / self.std
+
+
+class StandardizingExtractor(BaseFeaturesExtractor):
+    """SB3 features extractor: flatten and standardize with fixed statistics.
+
+    Args:
+        observation_space: The environment's observation space.
+        mean: Per-dimension mean of the encoded observations.
+        std: Per-dimension standard deviation (already guarded against 0).
+
+    """
+
+    def __init__(self, observation_space: gym.Space, mean: Sequence[float], std: Sequence[float]):
+        super().__init__(observation_space, features_dim=len(mean))
+        # Buffers, not parameters: the standardization is part of the policy but never trained.
+        self.register_buffer("mean", torch.as_tensor(np.asarray(mean), dtype=torch.float32))
+        self.register_buffer("std", torch.as_tensor(np.asarray(std), dtype=torch.float32))
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        """Return the standardized, flattened observations."""
+        return (observations.flatten(start_dim=1) - self.mean) / self.std
+
+
+def actor_critic_kwargs(
+    standardization: Standardization,
+    hidden_sizes: Sequence[int],
+    value_hidden_sizes: Sequence[int] = (),
+) -> dict[str, Any]:
+    """Return ``policy_kwargs`` for an SB3 ``ActorCriticPolicy`` of the paper's shape.
+
+    Args:
+        standardization: Statistics of the expert observations.
+        hidden_sizes: Widths of the actor's tanh layers (the paper: 100, 100).
+        value_hidden_sizes: Widths of the critic's tanh layers (empty: linear).
+
+    """
+    return {
+        "net_arch": {"pi": list(hidden_sizes), "vf": list(value_hidden_sizes)},
+        "activation_fn": nn.Tanh,
+        "features_extractor_class": StandardizingExtractor,
+        "features_extractor_kwargs": {
+            "mean": standardization.mean.tolist(),
+            "std": standardization.std.tolist(),
+        },
+    }
+
+
+def make_actor_critic(
+    observation_space: gym.Space,
+    action_space: gym.Space,
+    standardization: Standardization,
+    hidden_sizes: Sequence[int],
+) -> ActorCriticPolicy:
+    """Build the paper's policy as an SB3 ``ActorCriticPolicy`` (for imitation's BC).
+
+    The critic is unused by BC, so it is a single linear layer.
+    """
+    return ActorCriticPolicy(
+        observation_space,
+        action_space,
+        # BC trains with its own optimizer; this schedule only feeds the unused one.
+        lr_schedule=lambda _: 0.0,
+        **actor_critic_kwargs(standardization, hidden_sizes),
+    )
+
+
+class SoftmaxPolicy:
+    """A fitted softmax policy in NumPy, following the SB3 ``predict`` convention.
+
+    Args:
+        observation_space: Observation space the policy acts in.
+        standardization: Statistics applied to encoded observations.
+        layers: ``(weight (out, in), bias (out,))`` of each linear layer; tanh
+            follows every layer but the last, which gives the action logits.
+        seed: Seed of the generator that samples stochastic actions.
+
+    """
+
+    def __init__(
+        self,
+        observation_space: gym.Space,
+        standardization: Standardization,
+        layers: Sequence[tuple[np.ndarray, np.ndarray]],
+        seed: int,
+    ) -> None:
+        self.observation_space = observation_space
+        self.standardization = standardization
+        self.layers = [(np.asarray(w, np.float64), np.asarray(b, np.float64)) for w, b in layers]
+        self._rng = np.random.default_rng(seed)
+
+    @classmethod
+    def from_actor_critic(
+        cls, policy: ActorCriticPolicy, standardization: Standardization, seed: int
+    ) -> SoftmaxPolicy:
+        """Copy the actor of an SB3 policy built with :func:`actor_critic_kwargs`."""
+        modules = [*policy.mlp_extractor.policy_net, policy.action_net]
+        linears = [m for m in modules if isinstance(m, nn.Linear)]
+        layers = [(m.weight.detach().numpy(), m.bias.detach().numpy()) for m in linears]
+        return cls(policy.observation_space, standardization, layers, seed)
+
+    @property
+    def n_actions(self) -> int:
+        """Number of discrete actions."""
+        return len(self.layers[-1][1])
+
+    def action_probabilities(self, observations: np.ndarray) -> np.ndarray:
+        """Return ``pi(a | s)`` for a batch of raw observations, shape ``(N, |A|)``."""
+        h = self.standardization(encode_observations(observations, self.observation_space))
+        for weight, bias in self.layers[:-1]:
+            h = np.tanh(h @ weight.T + bias)
+        weight, bias = self.layers[-1]
+        logits = h @ weight.T + bias
+        logits -= logits.max(axis=1, keepdims=True)
+        probs = np.exp(logits)
+        return probs / probs.sum(axis=1, keepdims=True)
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """Return greedy or sampled actions for one observation or a batch of them."""
+        obs = np.asarray(observation)
+        single = obs.shape == self.observation_space.shape
+        batch = obs.reshape((-1, *self.observation_space.shape))
+        probs = self.action_probabilities(batch)
+        if deterministic:
+            actions = probs.argmax(axis=1)
+        else:
+            # Inverse-CDF sampling; the clip guards against rounding at the top end.
+            u = self._rng.random((len(probs), 1))
+            actions = np.minimum((probs.cumsum(axis=1) < u).sum(axis=1), self.n_actions - 1)
+        return (actions[0] if single else actions), state

@@ -1,0 +1,107 @@
+"""Demonstrations as the flat (observation, action) arrays the baselines train on."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import gymnasium as gym
+import numpy as np
+
+if TYPE_CHECKING:  # imitation imports torch; keep this module light.
+    from imitation.data.types import Trajectory
+
+from harness.task import Task
+
+
+def require_supported_spaces(task: Task, learner: str) -> int:
+    """Check that ``task`` has spaces the softmax baselines handle; return ``|A|``.
+
+    Args:
+        task: The task to fit.
+        learner: Learner name used in the error message.
+
+    Raises:
+        ValueError: The action space is not ``Discrete``, or the observation
+            space is neither a ``Box`` nor a ``Discrete`` space starting at 0.
+
+    """
+    obs_space, act_space = task.observation_space, task.action_space
+    if not isinstance(act_space, gym.spaces.Discrete) or int(act_space.start) != 0:
+        raise ValueError(
+            f"{learner} needs a Discrete action space starting at 0 (a softmax policy); "
+            f"task '{task.env}' has {act_space}."
+        )
+    # SB3 one-hot encodes Discrete observations without subtracting `start`.
+    discrete_ok = isinstance(obs_space, gym.spaces.Discrete) and int(obs_space.start) == 0
+    if not (discrete_ok or isinstance(obs_space, gym.spaces.Box)):
+        raise ValueError(
+            f"{learner} needs a Box or Discrete (starting at 0) observation space; "
+            f"task '{task.env}' has {obs_space}."
+        )
+    return int(act_space.n)
+
+
+def encode_observations(observations: np.ndarray, space: gym.Space) -> np.ndarray:
+    """Return observations as float64 rows ``(N, d)``: one-hot for Discrete, flat for Box.
+
+    This is the encoding stable-baselines3 feeds a network, so statistics
+    computed on it standardize what the network sees.
+    """
+    obs = np.asarray(observations)
+    if isinstance(space, gym.spaces.Discrete):
+        idx = obs.reshape(-1).astype(np.int64)
+        out = np.zeros((idx.size, int(space.n)))
+        out[np.arange(idx.size), idx] = 1.0
+        return out
+    return obs.reshape(len(obs), -1).astype(np.float64)
+
+
+def demo_transitions(
+    demos: Sequence[Trajectory],
+    task: Task,
+    *,
+    subsample: int,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pool the (state, action) pairs of all demonstrations.
+
+    Args:
+        demos: Demonstrations, observations ``(T + 1, *obs_shape)`` and
+            actions ``(T,)`` each.
+        task: The task, whose spaces the data must lie in.
+        subsample: Keep every ``subsample``-th pair of each trajectory from a
+            random offset in ``[0, subsample)`` (Ho et al. keep every 10th on
+            CartPole and every 5th on MountainCar and Acrobot); 1 keeps all.
+        rng: Draws the offsets.
+
+    Returns:
+        Observations ``(N, *obs_shape)`` and integer actions ``(N,)``.
+
+    Raises:
+        ValueError: ``subsample < 1``, or a demonstration's action lies outside
+            the action space (the message names the demonstration and step).
+
+    """
+    if subsample < 1:
+        raise ValueError(f"subsample must be >= 1, got {subsample}.")
+    n_actions = int(task.action_space.n)
+    observations, actions = [], []
+    for index, traj in enumerate(demos):
+        acts = np.asarray(traj.acts).reshape(len(traj.acts), -1)
+        if acts.shape[1] != 1:
+            raise ValueError(
+                f"demonstration {index}: acts has shape {np.shape(traj.acts)}; "
+                "expected one discrete action per step."
+            )
+        acts = acts[:, 0]
+        bad = np.flatnonzero((acts < 0) | (acts >= n_actions) | (acts != np.round(acts)))
+        if bad.size:
+            raise ValueError(
+                f"demonstration {index}: acts[{bad[0]}] = {acts[bad[0]]} is not an action "
+                f"of {task.action_space} (task '{task.env}')."
+            )
+        offset = int(rng.integers(subsample)) if subsample > 1 else 0
+        observations.append(np.asarray(traj.obs)[:-1][offset::subsample])
+        actions.append(acts[offset::subsample].astype(np.int64))
+    return np.concatenate(observations), np.concatenate(actions)

@@ -1,0 +1,130 @@
+"""Choosing ``M``, the number of trusted demonstrations, from the data.
+
+The paper needs ``M``, "the minimum number of demonstrations we can trust",
+from the user, who rarely knows it. ``M = "auto"`` replaces that guess by a
+likelihood criterion with the same max-ent reading as the rest of RM-ENT.
+
+The rule
+--------
+Explain every demonstration by one of two models: the learned log-linear
+policy ``pi_Λ`` (trusted demonstrations) or the maximum-entropy policy, the
+uniform ``1 / |A|`` over actions (untrusted ones: a demonstration that
+carries no information about the task is best described by the policy that
+assumes none). With RM-ENT's per-demonstration scores ``c_d`` (average
+log-likelihood per step), the uniform policy scores exactly ``−log |A|``, and
+the rule picks the trusted set and ``Λ`` that maximize the total gain over it:
+
+    max_{Λ, S ≠ ∅}  Σ_{d in S} [c_d(Λ) + log |A|]  −  |S| (l2 / 2) ||Λ||².
+
+For a fixed ``|S| = M`` this is exactly the paper's problem scaled by ``M``
+(the L2 term included), so the rule is the paper's problem with ``M`` chosen
+by maximizing ``M · (log |A| − J*(M))``, ``J*(M)`` its optimal value: the
+profile likelihood of ``M``. For fixed ``Λ`` the best set keeps each
+demonstration whose gain ``c_d + log |A| − (l2 / 2) ||Λ||²`` is positive, so
+the same alternation as for a fixed ``M`` applies, with this threshold as the
+``w``-step (:class:`BeatsUniform`), the same restarts, and exact enumeration of
+all ``2^D − 1`` non-empty subsets when there are at most ``exact_limit``.
+
+In words: a demonstration is trusted when the policy learned from the
+trusted demonstrations predicts its actions better than chance. The final
+``M`` is the size of that set.
+
+Why it separates the usual corruptions
+--------------------------------------
+Under a policy fitted to clean demonstrations, a demonstration whose actions
+are uniformly random (random-policy rollouts, random labels) scores in
+expectation ``−log |A| − KL(U ‖ pi_Λ) <= −log |A|``: below the threshold by
+the policy's confidence. Action-flipped demonstrations take the actions the
+policy considers least likely and score far below it. Clean demonstrations
+score well above it whenever the expert is predictable from the features.
+No majority of clean demonstrations is assumed: the random ones are
+rejected even when they outnumber the clean ones.
+
+Failure modes
+-------------
+* Consistent corruptions as numerous as the clean demonstrations. Flipped
+  demonstrations are explained by the flipped policy as well as the clean
+  ones by the expert's, and pooling the two groups explains neither, so the
+  rule keeps one group: the larger, and at exactly 50% whichever fits
+  marginally better. No likelihood criterion can tell the groups apart then;
+  the result is the expert or the anti-expert.
+* Features that memorize. With one feature per state (the grid world's
+  one-hot map), a random walk's actions at states nobody else visits are fit
+  exactly, so it beats chance in-sample. Give ``M`` explicitly, or use
+  features that generalize across states.
+* Nearly random experts. When the expert's own actions are close to uniform
+  given the features (too coarse features, a very stochastic expert),
+  clean demonstrations barely beat chance and some may be dropped.
+* Mildly wrong demonstrations (a few noisy steps) still beat chance and are
+  kept: they carry information about the task. This is by design.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from rment_plugin.data import StackedDemos
+from rment_plugin.likelihood import InnerFit
+from rment_plugin.solver import Search, SearchSettings, Solution
+
+
+@dataclass(frozen=True)
+class BeatsUniform:
+    """The ``w``-step of the automatic rule: keep what the policy predicts better than chance.
+
+    Attributes:
+        baseline: ``log |A|``, minus the uniform policy's score.
+        l2: The inner problem's L2 strength (each trusted demonstration pays its share).
+    """
+
+    baseline: float
+    l2: float
+
+    def select(self, scores: np.ndarray, params: np.ndarray) -> np.ndarray:
+        """Keep each positive gain; if none is positive, the single best demonstration."""
+        gain = scores + self.baseline - 0.5 * self.l2 * float(np.sum(params * params))
+        keep = gain > 0
+        if not keep.any():
+            keep[int(np.argmax(scores))] = True
+        return keep.astype(np.float64)
+
+    def objective(self, weights: np.ndarray, fit: InnerFit) -> float:
+        """Minus the total gain: ``M · (J(Λ, w) − log |A|)``."""
+        mass = float(weights.sum())
+        return mass * (fit.value - self.baseline)
+
+    def pooled(self, n_demos: int) -> np.ndarray:
+        """Every demonstration trusted."""
+        return np.ones(n_demos)
+
+    def n_vertices(self, n_demos: int) -> int:
+        """Every non-empty subset."""
+        return 2**n_demos - 1
+
+    def vertices(self, n_demos: int) -> Iterator[np.ndarray]:
+        """Non-empty subsets by size, then lexicographically."""
+        for size in range(1, n_demos + 1):
+            for subset in itertools.combinations(range(n_demos), size):
+                weights = np.zeros(n_demos)
+                weights[list(subset)] = 1.0
+                yield weights
+
+
+def solve_auto(data: StackedDemos, settings: SearchSettings, *, seed: int = 0) -> Solution:
+    """Choose the trusted set, and so ``M``, by the rule of this module.
+
+    Args:
+        data: The stacked demonstrations.
+        settings: Numerical settings of the search.
+        seed: Seed of the choice of starts.
+
+    Returns:
+        The solution; its weights are 0 or 1 and ``Solution.mass`` is the chosen ``M``.
+    """
+    step = BeatsUniform(baseline=math.log(data.n_actions), l2=settings.l2)
+    return Search(data, step, settings, seed).run()

@@ -1,0 +1,125 @@
+"""Demonstrations as the flat arrays the solver works on.
+
+RM-ENT only needs each transition's state features, its action and the
+demonstration it belongs to. Stacking all trajectories once into
+``(N, K)`` features, ``(N,)`` actions and ``(N,)`` demonstration indices lets
+every later step (likelihoods, gradients, per-demonstration scores) run as a
+few vectorized NumPy operations instead of loops over samples.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from imitation.data.types import Trajectory
+
+    from harness.features import FeatureMap
+
+
+@dataclass(frozen=True)
+class StackedDemos:
+    """All transitions of ``D`` demonstrations, stacked.
+
+    Attributes:
+        features: State features ``phi(s)`` of every transition, ``(N, K)`` float64.
+        actions: The action taken, ``(N,)`` int64 in ``[0, n_actions)``.
+        demo: Index of the demonstration each transition comes from, ``(N,)`` int64.
+        lengths: Transitions per demonstration, ``(D,)`` int64, all positive.
+        n_actions: Number of discrete actions.
+    """
+
+    features: np.ndarray
+    actions: np.ndarray
+    demo: np.ndarray
+    lengths: np.ndarray
+    n_actions: int
+
+    def __post_init__(self) -> None:
+        n = len(self.actions)
+        if self.features.ndim != 2 or len(self.features) != n or len(self.demo) != n:
+            raise ValueError(
+                f"features {self.features.shape}, actions {self.actions.shape} and demo "
+                f"{self.demo.shape} must hold the same number N of transitions."
+            )
+        if np.any(self.lengths <= 0):
+            empty = int(np.flatnonzero(self.lengths <= 0)[0])
+            raise ValueError(f"Demonstration {empty} has no transitions.")
+
+    @property
+    def n_demos(self) -> int:
+        """Number of demonstrations ``D``."""
+        return len(self.lengths)
+
+    @property
+    def n_features(self) -> int:
+        """Number of state features ``K``."""
+        return self.features.shape[1]
+
+
+def stack_observations(demos: Sequence[Trajectory]) -> np.ndarray:
+    """Return the observations at which an action was taken, all demonstrations stacked.
+
+    A trajectory holds one more observation than actions (the final state);
+    that last observation has no action and is left out.
+    """
+    return np.concatenate([np.asarray(t.obs)[: len(t.acts)] for t in demos], axis=0)
+
+
+def stack_demos(
+    demos: Sequence[Trajectory], feature_map: FeatureMap, n_actions: int
+) -> StackedDemos:
+    """Validate discrete-action trajectories and stack them with their features.
+
+    Args:
+        demos: imitation trajectories with observations ``(T + 1, *obs_shape)``
+            and integer actions ``(T,)`` (or ``(T, 1)``).
+        feature_map: A fitted state feature map.
+        n_actions: Size of the discrete action space.
+
+    Raises:
+        ValueError: A trajectory has no actions, a mismatched number of
+            observations, non-integer actions or actions outside
+            ``[0, n_actions)``; the message names the trajectory and the field.
+    """
+    actions, lengths = [], []
+    for i, traj in enumerate(demos):
+        acts = np.asarray(traj.acts)
+        obs = np.asarray(traj.obs)
+        if acts.ndim == 2 and acts.shape[1] == 1:
+            acts = acts[:, 0]
+        if acts.ndim != 1:
+            raise ValueError(
+                f"Demonstration {i}: field 'acts' has shape {acts.shape}; RM-ENT needs one "
+                "discrete action per step, shape (T,)."
+            )
+        if len(acts) == 0:
+            raise ValueError(f"Demonstration {i}: field 'acts' is empty.")
+        if len(obs) != len(acts) + 1:
+            raise ValueError(
+                f"Demonstration {i}: field 'obs' has {len(obs)} rows for {len(acts)} actions; "
+                "expected one more observation than actions."
+            )
+        if not np.all(np.equal(np.mod(acts, 1), 0)):
+            raise ValueError(f"Demonstration {i}: field 'acts' holds non-integer actions.")
+        acts = acts.astype(np.int64)
+        if acts.min() < 0 or acts.max() >= n_actions:
+            raise ValueError(
+                f"Demonstration {i}: field 'acts' holds actions {acts.min()}..{acts.max()}; "
+                f"the action space has {n_actions} actions (0..{n_actions - 1})."
+            )
+        actions.append(acts)
+        lengths.append(len(acts))
+    lengths_arr = np.asarray(lengths, dtype=np.int64)
+    features = np.ascontiguousarray(feature_map.transform(stack_observations(demos)), np.float64)
+    return StackedDemos(
+        features=features,
+        actions=np.concatenate(actions),
+        demo=np.repeat(np.arange(len(lengths_arr)), lengths_arr),
+        lengths=lengths_arr,
+        n_actions=n_actions,
+    )

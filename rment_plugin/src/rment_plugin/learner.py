@@ -1,0 +1,178 @@
+"""RM-ENT as a harness learner.
+
+Robust maximum-entropy behavior cloning (Hussein, Crowe, Petrik and Begum,
+"Robust Maximum Entropy Behavior Cloning", NeurIPS 2020 Workshop on Robot
+Learning) fits a log-linear policy ``pi(a|s) ∝ exp(λ · f(s, a))`` to weighted
+demonstrations and chooses the weights ``w_d`` so that the ``M`` trusted
+demonstrations are the ones the policy explains best:
+
+    min_{λ, w}  −(1/M) Σ_d w_d c_d(λ)   s.t.  Σ_d w_d = M,  0 <= w_d <= 1,
+
+with ``c_d`` demonstration ``d``'s average log-likelihood. The features are
+``f(s, a) = phi(s) ⊗ e_a`` with the task's state feature map ``phi``.
+:mod:`rment_plugin.solver` solves the problem (convex L-BFGS inner fits,
+exact top-M weight steps, restarts, exact enumeration for small cases);
+:mod:`rment_plugin.auto_m` chooses ``M`` when the user does not give it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
+import gymnasium as gym
+from threadpoolctl import threadpool_limits
+
+from harness.features import FeatureMap
+from harness.learner import FitResult, Learner
+from harness.options import OptionError
+from harness.task import Task
+from rment_plugin.auto_m import solve_auto
+from rment_plugin.data import stack_demos, stack_observations
+from rment_plugin.policy import LogLinearPolicy
+from rment_plugin.solver import SearchSettings, solve_top_m
+
+if TYPE_CHECKING:
+    from imitation.data.types import Trajectory
+
+
+@dataclass(frozen=True)
+class RMENTOptions:
+    """Hyperparameters of RM-ENT.
+
+    Attributes:
+        M: How many demonstrations to trust: a count (an int ``>= 1``), a
+            fraction of the demonstrations (a float in ``(0, 1]``; ``M``
+            need not come out whole, the marginal demonstration then gets a
+            fractional weight), or ``"auto"`` to choose it from the data
+            (:mod:`rment_plugin.auto_m`).
+        l2: L2 penalty ``(l2 / 2) ||λ||²`` of the policy parameters; keeps
+            them finite when a demonstration is perfectly separable.
+        restarts: Most single-demonstration starts of the alternation.
+        exact_limit: Enumerate every candidate weight vertex (exact global
+            optimum) when there are at most this many.
+        tol: L-BFGS tolerance on the relative decrease and the gradient.
+        max_iter: Most L-BFGS iterations per inner fit.
+        max_rounds: Most alternation rounds per start.
+        features: State feature map ``phi`` (unfitted); ``None`` uses the
+            task's default. Settable from Python, not from ``--opt``.
+    """
+
+    M: int | float | str = "auto"
+    l2: float = 1e-3
+    restarts: int = 10
+    exact_limit: int = 512
+    tol: float = 1e-10
+    max_iter: int = 1000
+    max_rounds: int = 50
+    features: FeatureMap | None = None
+
+    def __post_init__(self) -> None:
+        m = self.M
+        if isinstance(m, str):
+            if m != "auto":
+                raise OptionError(_m_message(m))
+        elif isinstance(m, bool) or not isinstance(m, int | float):
+            raise OptionError(_m_message(m))
+        elif isinstance(m, int) and m < 1:
+            raise OptionError(_m_message(m))
+        elif isinstance(m, float) and not 0.0 < m <= 1.0:
+            raise OptionError(_m_message(m) + " A count must be given as an integer.")
+        if self.l2 <= 0:
+            raise OptionError(f"RM-ENT option 'l2' must be positive, got {self.l2}.")
+        if self.restarts < 0 or self.exact_limit < 0:
+            raise OptionError("RM-ENT options 'restarts' and 'exact_limit' must be >= 0.")
+        if self.tol <= 0 or self.max_iter < 1 or self.max_rounds < 1:
+            raise OptionError(
+                "RM-ENT options 'tol' must be positive and 'max_iter', 'max_rounds' >= 1."
+            )
+
+    def trusted_mass(self, n_demos: int) -> float | None:
+        """Return ``M`` for ``n_demos`` demonstrations, ``None`` when it is chosen automatically.
+
+        Raises:
+            ValueError: A count larger than the number of demonstrations.
+        """
+        if self.M == "auto":
+            return None
+        if isinstance(self.M, int):
+            if self.M > n_demos:
+                raise ValueError(
+                    f"RM-ENT option M={self.M} exceeds the {n_demos} demonstrations given."
+                )
+            return float(self.M)
+        return float(self.M) * n_demos
+
+
+def _m_message(value: object) -> str:
+    return (
+        "RM-ENT option 'M' must be a count (an integer >= 1), a fraction in (0, 1] "
+        f"or 'auto'; got {value!r}."
+    )
+
+
+class RMENT(Learner):
+    """RM-ENT: robust max-ent behavior cloning that weights out wrong demonstrations."""
+
+    Options = RMENTOptions
+    #: BLAS threads while fitting. The solver's matrix products are small, and on
+    #: a busy machine (a sweep runs one job per core) BLAS threads only contend.
+    blas_threads: ClassVar[int] = 1
+
+    def _fit(self, demos: Sequence[Trajectory], task: Task, *, seed: int) -> FitResult:
+        with threadpool_limits(limits=self.blas_threads, user_api="blas"):
+            return self._fit_single_threaded(demos, task, seed=seed)
+
+    def _fit_single_threaded(
+        self, demos: Sequence[Trajectory], task: Task, *, seed: int
+    ) -> FitResult:
+        options: RMENTOptions = self.options
+        if not isinstance(task.action_space, gym.spaces.Discrete):
+            raise ValueError(
+                f"RM-ENT needs a discrete action space; task '{task.env}' has {task.action_space}."
+            )
+        feature_map = options.features if options.features is not None else task.features
+        if feature_map is None:
+            raise ValueError(
+                f"Task '{task.env}' has no default feature map; give RM-ENT one with "
+                "RMENTOptions(features=...)."
+            )
+        n_actions = int(task.action_space.n)
+        fitted = feature_map.fit(stack_observations(demos))
+        data = stack_demos(demos, fitted, n_actions)
+        settings = SearchSettings(
+            l2=options.l2,
+            tol=options.tol,
+            max_iter=options.max_iter,
+            max_rounds=options.max_rounds,
+            restarts=options.restarts,
+            exact_limit=options.exact_limit,
+        )
+        mass = options.trusted_mass(data.n_demos)
+        if mass is None:
+            solution = solve_auto(data, settings, seed=seed)
+        else:
+            solution = solve_top_m(data, mass, settings, seed=seed)
+        m = solution.mass
+        diagnostics = {
+            "M": m,
+            "M_option": options.M,
+            "scores": solution.scores.tolist(),
+            "uniform_score": -math.log(n_actions),
+            "objective": solution.objective,
+            "method": solution.method,
+            "starts": solution.starts,
+            "rounds": solution.rounds,
+            "inner_fits": solution.inner_fits,
+            "iterations": solution.iterations,
+            "unconverged": solution.unconverged,
+            "n_transitions": int(len(data.actions)),
+            "n_features": data.n_features,
+        }
+        return FitResult(
+            policy=LogLinearPolicy(fitted, solution.params, seed),
+            weights=solution.weights / m,
+            diagnostics=diagnostics,
+        )

@@ -1,0 +1,306 @@
+"""The outer search of RM-ENT over demonstration weights.
+
+The paper's final problem (Appendix B) is
+
+    min_{Λ, w}  −(1/M) Σ_d w_d c_d(Λ) + (l2 / 2) ||Λ||²
+    s.t.        Σ_d w_d = M,  0 <= w_d <= 1,
+
+non-convex jointly but easy in each block:
+
+* for fixed ``w`` it is the convex weighted max-ent fit of
+  :mod:`rment_plugin.likelihood`;
+* for fixed ``Λ`` it is a linear program over the capped simplex, solved by
+  putting weight 1 on the ``floor(M)`` demonstrations with the largest
+  ``c_d`` and the remainder ``M − floor(M)`` on the next one (the *top-M step*).
+
+Block-coordinate descent (alternation) never increases the objective and
+stops in a few rounds, but may stop in a local optimum, so it is run from
+several starting points: the pooled fit of all demonstrations and fits of
+single demonstrations (a clean demonstration's own fit already ranks the
+other clean ones first). Because the LP's optimum is a vertex of the capped
+simplex for every ``Λ``, the global optimum is the best inner fit over all
+vertices; when there are at most ``exact_limit`` of them the search
+enumerates them all and is exact.
+
+The search is written against a :class:`WeightStep` so that the automatic
+choice of ``M`` (:mod:`rment_plugin.auto_m`) reuses it with a different
+``w``-step. Inner fits are cached per weight vector: different starts that
+reach the same subset cost one fit.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from rment_plugin.data import StackedDemos
+from rment_plugin.likelihood import InnerFit, WeightedMaxEnt, demo_scores
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """Numerical settings of the search.
+
+    Attributes:
+        l2: L2 penalty of the inner problem.
+        tol: L-BFGS tolerance (relative decrease and gradient).
+        max_iter: Most L-BFGS iterations per inner fit.
+        max_rounds: Most alternation rounds per start.
+        restarts: Most single-demonstration starts (all demonstrations when
+            there are no more than this; otherwise a seeded random sample).
+        exact_limit: Enumerate every vertex when there are at most this many.
+    """
+
+    l2: float = 1e-3
+    tol: float = 1e-10
+    max_iter: int = 1000
+    max_rounds: int = 50
+    restarts: int = 10
+    exact_limit: int = 512
+
+
+class WeightStep(Protocol):
+    """The ``w``-block of the problem: its feasible vertices and its exact minimizer."""
+
+    def select(self, scores: np.ndarray, params: np.ndarray) -> np.ndarray:
+        """Return the optimal weights ``(D,)`` for fixed ``Λ`` given the scores ``c_d(Λ)``."""
+        ...
+
+    def objective(self, weights: np.ndarray, fit: InnerFit) -> float:
+        """Return the outer objective of ``weights`` with their inner fit."""
+        ...
+
+    def pooled(self, n_demos: int) -> np.ndarray:
+        """Return the weights of the pooled start (every demonstration alike)."""
+        ...
+
+    def n_vertices(self, n_demos: int) -> int:
+        """Return how many vertices the feasible set has."""
+        ...
+
+    def vertices(self, n_demos: int) -> Iterator[np.ndarray]:
+        """Yield every vertex of the feasible set, in a deterministic order."""
+        ...
+
+
+@dataclass(frozen=True)
+class TopM:
+    """The paper's ``w``-step: ``Σ w_d = M``, ``0 <= w_d <= 1``.
+
+    Attributes:
+        m: The trusted mass ``M``, ``0 < M <= D``; need not be an integer.
+    """
+
+    m: float
+
+    def select(self, scores: np.ndarray, params: np.ndarray) -> np.ndarray:
+        """Weight 1 on the ``floor(M)`` best scores and the remainder on the next one."""
+        order = np.argsort(-scores, kind="stable")
+        whole = math.floor(self.m + 1e-12)
+        weights = np.zeros(len(scores))
+        weights[order[:whole]] = 1.0
+        if whole < len(scores) and self.m - whole > 1e-12:
+            weights[order[whole]] = self.m - whole
+        return weights
+
+    def objective(self, weights: np.ndarray, fit: InnerFit) -> float:
+        """The inner value is the paper's objective (weights enter as ``w_d / M``)."""
+        return fit.value
+
+    def pooled(self, n_demos: int) -> np.ndarray:
+        """Uniform weights ``M / D``."""
+        return np.full(n_demos, self.m / n_demos)
+
+    def n_vertices(self, n_demos: int) -> int:
+        """``C(D, M)``, or ``C(D, floor M) (D − floor M)`` for a fractional ``M``."""
+        whole = math.floor(self.m + 1e-12)
+        if self.m - whole <= 1e-12:
+            return math.comb(n_demos, whole)
+        return math.comb(n_demos, whole) * (n_demos - whole)
+
+    def vertices(self, n_demos: int) -> Iterator[np.ndarray]:
+        """Every ``floor(M)``-subset, times every position of the fractional weight."""
+        whole = math.floor(self.m + 1e-12)
+        fraction = self.m - whole
+        for subset in itertools.combinations(range(n_demos), whole):
+            weights = np.zeros(n_demos)
+            weights[list(subset)] = 1.0
+            if fraction <= 1e-12:
+                yield weights
+                continue
+            for extra in sorted(set(range(n_demos)) - set(subset)):
+                vertex = weights.copy()
+                vertex[extra] = fraction
+                yield vertex
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The best point the search found.
+
+    Attributes:
+        weights: ``w_d`` in ``[0, 1]``, shape ``(D,)``.
+        params: The policy parameters ``Λ``, shape ``(K, A)``.
+        scores: ``c_d(Λ)`` of every demonstration, shape ``(D,)``.
+        objective: The outer objective at (``Λ``, ``w``).
+        method: ``"enumeration"`` (exact) or ``"alternation"`` (multi-start).
+        starts: Starting points the alternation was run from (0 when enumerating).
+        rounds: Alternation rounds over all starts.
+        inner_fits: Distinct weight vectors whose inner problem was solved.
+        iterations: L-BFGS iterations over all inner fits.
+        unconverged: Inner fits that stopped before meeting the tolerance.
+    """
+
+    weights: np.ndarray
+    params: np.ndarray
+    scores: np.ndarray
+    objective: float
+    method: str
+    starts: int
+    rounds: int
+    inner_fits: int
+    iterations: int
+    unconverged: int
+
+    @property
+    def mass(self) -> float:
+        """``M = Σ w_d``."""
+        return float(self.weights.sum())
+
+
+class Search:
+    """Multi-start alternation or exact enumeration for one ``w``-step.
+
+    Args:
+        data: The stacked demonstrations.
+        step: The ``w``-block.
+        settings: Numerical settings.
+        seed: Seed of the choice of single-demonstration starts.
+    """
+
+    def __init__(
+        self, data: StackedDemos, step: WeightStep, settings: SearchSettings, seed: int
+    ) -> None:
+        self.data, self.step, self.settings = data, step, settings
+        self._rng = np.random.default_rng(seed)
+        self._cache: dict[bytes, InnerFit] = {}
+        self._iterations = 0
+        self._unconverged = 0
+        self._rounds = 0
+
+    def fit(self, weights: np.ndarray, start: np.ndarray | None) -> InnerFit:
+        """Solve (or recall) the inner problem of ``weights``, normalized to ``w / Σ w``."""
+        key = np.round(weights, 12).tobytes()
+        cached = self._cache.get(key)
+        if cached is None:
+            problem = WeightedMaxEnt(self.data, weights / weights.sum(), self.settings.l2)
+            cached = problem.solve(start, tol=self.settings.tol, max_iter=self.settings.max_iter)
+            self._cache[key] = cached
+            self._iterations += cached.iterations
+            self._unconverged += int(not cached.converged)
+        return cached
+
+    def run(self) -> Solution:
+        """Enumerate when the vertices are few enough, otherwise alternate from every start."""
+        n = self.data.n_demos
+        if self.step.n_vertices(n) <= self.settings.exact_limit:
+            return self._enumerate()
+        return self._alternate_from_starts()
+
+    def _enumerate(self) -> Solution:
+        best: tuple[float, np.ndarray, InnerFit] | None = None
+        warm = None
+        for vertex in self.step.vertices(self.data.n_demos):
+            fit = self.fit(vertex, warm)
+            warm = fit.params
+            value = self.step.objective(vertex, fit)
+            if best is None or value < best[0] - 1e-12:
+                best = (value, vertex, fit)
+        assert best is not None  # a feasible set always has a vertex
+        return self._solution(best, method="enumeration", starts=0)
+
+    def _starts(self) -> list[np.ndarray]:
+        """Weights whose inner fits seed the alternation: pooled, then single demonstrations."""
+        n = self.data.n_demos
+        singles = np.arange(n)
+        if n > self.settings.restarts:
+            singles = np.sort(self._rng.choice(n, size=self.settings.restarts, replace=False))
+        starts = [self.step.pooled(n)]
+        for d in singles:
+            single = np.zeros(n)
+            single[d] = 1.0
+            starts.append(single)
+        return starts
+
+    def _alternate_from_starts(self) -> Solution:
+        best: tuple[float, np.ndarray, InnerFit] | None = None
+        starts = self._starts()
+        pooled_params = None
+        for start in starts:
+            fit = self.fit(start, pooled_params)
+            pooled_params = fit.params if pooled_params is None else pooled_params
+            candidate = self._alternate(fit)
+            if best is None or candidate[0] < best[0] - 1e-12:
+                best = candidate
+        assert best is not None
+        return self._solution(best, method="alternation", starts=len(starts))
+
+    def _alternate(self, fit: InnerFit) -> tuple[float, np.ndarray, InnerFit]:
+        """Alternate the ``w``-step and the inner fit until ``w`` repeats or stops improving."""
+        weights = self.step.select(demo_scores(self.data, fit.params), fit.params)
+        fit = self.fit(weights, fit.params)
+        value = self.step.objective(weights, fit)
+        for _ in range(self.settings.max_rounds):
+            self._rounds += 1
+            proposal = self.step.select(demo_scores(self.data, fit.params), fit.params)
+            if np.array_equal(proposal, weights):
+                break
+            proposal_fit = self.fit(proposal, fit.params)
+            proposal_value = self.step.objective(proposal, proposal_fit)
+            # Exact block steps cannot increase the objective; stop on a tie so
+            # that two equally good subsets cannot cycle.
+            if proposal_value >= value - 1e-12:
+                break
+            weights, fit, value = proposal, proposal_fit, proposal_value
+        return value, weights, fit
+
+    def _solution(
+        self, best: tuple[float, np.ndarray, InnerFit], *, method: str, starts: int
+    ) -> Solution:
+        value, weights, fit = best
+        return Solution(
+            weights=weights,
+            params=fit.params,
+            scores=demo_scores(self.data, fit.params),
+            objective=float(value),
+            method=method,
+            starts=starts,
+            rounds=self._rounds,
+            inner_fits=len(self._cache),
+            iterations=self._iterations,
+            unconverged=self._unconverged,
+        )
+
+
+def solve_top_m(
+    data: StackedDemos, m: float, settings: SearchSettings, *, seed: int = 0
+) -> Solution:
+    """Solve the paper's problem for a given trusted mass ``M``.
+
+    Args:
+        data: The stacked demonstrations.
+        m: ``M``, with ``0 < M <= D``.
+        settings: Numerical settings.
+        seed: Seed of the choice of starts.
+
+    Raises:
+        ValueError: ``M`` is outside ``(0, D]``.
+    """
+    if not 0 < m <= data.n_demos + 1e-12:
+        raise ValueError(f"M must lie in (0, {data.n_demos}] for {data.n_demos} demonstrations, got {m}.")
+    return Search(data, TopM(min(float(m), float(data.n_demos))), settings, seed).run()

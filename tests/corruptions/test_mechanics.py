@@ -1,0 +1,117 @@
+"""The shared add/replace mechanics of Corruption.apply, and its errors."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from harness import Demonstrations, plugins
+from harness.corruption import derive_seed
+from harness.corruptions.action_flip import ActionFlip
+from harness.corruptions.random_rollouts import RandomRollouts
+from harness.demos import episode_seeds, generate, rollouts
+from harness.envs.spec import EnvSpec
+
+
+def test_add_keeps_the_given_demonstrations_first(grid, clean) -> None:
+    out = RandomRollouts().apply(clean, grid, 2, seed=1)
+    assert out.trajectories[:4] == clean.trajectories
+    assert out.corrupted.tolist() == [False] * 4 + [True] * 2
+    assert out.sources == ("expert",) * 4 + ("random",) * 2
+    assert out.info["episode_seeds"][:4] == clean.info["episode_seeds"]
+
+
+def test_replace_picks_among_the_clean_demonstrations_only(grid, clean) -> None:
+    once = ActionFlip().apply(clean, grid, 3, seed=0, replace=True)
+    twice = RandomRollouts().apply(once, grid, 1, seed=0, replace=True)
+    assert twice.corrupted.all()
+    assert [r["name"] for r in twice.info["corruptions"]] == ["action-flip", "random"]
+    assert twice.info["clean_seed"] == clean.seed
+    (new,) = twice.info["corruptions"][1]["indices"]
+    assert not once.corrupted[new] and twice.sources[new] == "random"
+    with pytest.raises(
+        ValueError,
+        match=re.escape(
+            "Cannot replace 1 demonstrations: the dataset has only 0 clean ones (of 4)."
+        ),
+    ):
+        ActionFlip().apply(twice, grid, 1, seed=0, replace=True)
+
+
+def test_different_seeds_corrupt_different_demonstrations(grid, clean) -> None:
+    picks = {
+        tuple(
+            ActionFlip()
+            .apply(clean, grid, 2, seed=s, replace=True)
+            .info["corruptions"][0]["indices"]
+        )
+        for s in range(10)
+    }
+    assert len(picks) > 1
+
+
+def test_relabeling_corruptions_of_one_seed_share_their_expert_states(grid, clean) -> None:
+    flipped = ActionFlip().apply(clean, grid, 2, seed=9)
+    labeled = plugins.make_corruption("random-label").apply(clean, grid, 2, seed=9)
+    for a, b in zip(flipped.trajectories[4:], labeled.trajectories[4:], strict=True):
+        np.testing.assert_array_equal(a.obs, b.obs)
+    assert flipped.info["episode_seeds"] == labeled.info["episode_seeds"]
+
+
+def test_count_zero_copies_the_dataset_with_a_record(grid, clean) -> None:
+    out = ActionFlip().apply(clean, grid, 0, seed=0)
+    assert out.trajectories == clean.trajectories and not out.corrupted.any()
+    assert out.info["corruptions"][0]["indices"] == []
+
+
+def test_refuses_demonstrations_of_another_environment(grid, clean) -> None:
+    other = EnvSpec("cartpole", "CartPole-v1", 500, "", "harness.envs.experts:load_expert")
+    with pytest.raises(
+        ValueError,
+        match=re.escape(
+            "The demonstrations are of environment 'gridworld', "
+            "but the corruption was given environment 'cartpole'."
+        ),
+    ):
+        ActionFlip().apply(clean, other, 1, seed=0)
+
+
+@pytest.mark.parametrize(
+    ("count", "seed", "message"),
+    [
+        (-1, 0, "count must be a non-negative integer, got -1."),
+        (1.5, 0, "count must be a non-negative integer, got 1.5."),
+        (1, -3, "seed must be a non-negative integer, got -3."),
+    ],
+)
+def test_rejects_bad_counts_and_seeds(grid, clean, count, seed, message) -> None:
+    with pytest.raises(ValueError, match=re.escape(message)):
+        ActionFlip().apply(clean, grid, count, seed=seed)
+
+
+def test_refuses_fresh_expert_episodes_that_repeat_given_ones(grid) -> None:
+    # A dataset sampled with exactly the seed the corruption's fresh expert uses.
+    overlapping = generate(grid, 2, seed=derive_seed(5, "expert-states"))
+    shared = sorted(episode_seeds(derive_seed(5, "expert-states"), 2))
+    with pytest.raises(ValueError, match=re.escape(f"share episode seeds {shared}")):
+        ActionFlip().apply(overlapping, grid, 2, seed=5)
+
+
+def test_needs_a_discrete_action_space() -> None:
+    pendulum = EnvSpec("pendulum", "Pendulum-v1", 20, "", "unused:factory")
+
+    class Zero:
+        def predict(self, observation, state=None, episode_start=None, deterministic=False):
+            return np.zeros((1, 1), dtype=np.float32), state
+
+    data = Demonstrations.clean(rollouts(pendulum, Zero(), 1, seed=0), "pendulum", seed=0)
+    with pytest.raises(
+        ValueError,
+        match=re.escape(
+            "The corruption 'action-flip' needs a Discrete action space with actions 0..n-1; "
+            "environment 'pendulum' has Box(-2.0, 2.0, (1,), float32)."
+        ),
+    ):
+        ActionFlip().apply(data, pendulum, 1, seed=0, replace=True)

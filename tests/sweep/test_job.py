@@ -1,0 +1,89 @@
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from harness import plugins
+from harness.detection import detection_metrics
+from harness.sweep.job import run_job
+from harness.sweep.row import COLUMN_NAMES, TIMING_COLUMNS
+from harness.sweep.spec import Job
+
+
+def fake_job(n_corrupted=2, seed=0, **options):
+    corruption = "action-flip" if n_corrupted else "none"
+    return Job(
+        "t", "gridworld", "fake", "sweep-fake", options, corruption, {}, 3, n_corrupted, seed, 4, 0
+    )
+
+
+def test_a_job_row_holds_metrics_detection_and_versions():
+    row = run_job(fake_job())
+    assert set(row) == set(COLUMN_NAMES)
+    assert row["status"] == "ok" and row["traceback"] is None
+    assert (row["env"], row["learner"], row["label"], row["corruption"]) == (
+        "gridworld",
+        "sweep-fake",
+        "fake",
+        "action-flip",
+    )
+    assert (row["n_clean"], row["n_corrupted"], row["share"], row["seed"]) == (3, 2, 0.4, 0)
+    assert json.loads(row["corrupted_labels"]) == [False, False, False, True, True]
+    weights, labels = json.loads(row["weights"]), json.loads(row["corrupted_labels"])
+    assert len(weights) == 5 and weights[3] == 0.0  # a flipped demo disagrees with the majority
+    expected = detection_metrics(np.array(weights), np.array(labels))
+    assert (row["precision"], row["recall"], row["auroc"]) == (
+        expected.precision,
+        expected.recall,
+        expected.auroc,
+    )
+    returns = json.loads(row["episode_returns"])
+    assert len(returns) == 4 and row["mean_return"] == sum(returns) / 4
+    reference = plugins.get_env("gridworld").reference
+    if reference is not None:
+        assert row["normalized_return"] == reference.normalize(row["mean_return"])
+    assert (row["learner_distribution"], row["learner_version"]) == ("sweep-fakes", "1.0")
+    versions = json.loads(row["versions"])
+    assert versions["sweep-fakes"] == "1.0" and versions["harness"] == row["harness_version"]
+    assert {"numpy", "torch", "gymnasium", "imitation", "python"} <= set(versions)
+    assert json.loads(row["diagnostics"])["states_seen"] > 0
+    assert set(json.loads(row["timings"])) == {"demos", "corruption", "fit", "evaluate", "job"}
+
+
+def test_the_same_job_gives_the_same_numbers():
+    first, second = run_job(fake_job(seed=3)), run_job(fake_job(seed=3))
+    assert {k: v for k, v in first.items() if k not in TIMING_COLUMNS} == {
+        k: v for k, v in second.items() if k not in TIMING_COLUMNS
+    }
+
+
+def test_a_clean_job_skips_the_corruption():
+    row = run_job(fake_job(n_corrupted=0))
+    assert row["status"] == "ok" and row["corruption"] == "none"
+    assert json.loads(row["corrupted_labels"]) == [False, False, False]
+    assert row["recall"] is None and row["auroc"] is None  # undefined without corrupted data
+    assert "corruption" not in json.loads(row["timings"])
+
+
+def test_a_learner_that_raises_gives_a_failed_row_with_its_traceback():
+    row = run_job(fake_job(mode="raise"))
+    assert row["status"] == "failed"
+    assert row["traceback"].startswith("Traceback (most recent call last):")
+    assert row["traceback"].rstrip().endswith("RuntimeError: fake learner failed on purpose")
+    assert row["mean_return"] is None and row["weights"] is None
+    assert (row["job_key"], row["label"], row["learner_version"]) == (
+        fake_job(mode="raise").key,
+        "fake",
+        "1.0",
+    )
+    assert set(json.loads(row["timings"])) == {"demos", "corruption", "job"}
+
+
+def test_a_learner_over_its_step_budget_fails():
+    row = run_job(fake_job(env_steps=5))
+    assert row["status"] == "failed"
+    assert row["traceback"].rstrip().endswith(
+        "BudgetExceededError: Learner 'sweep-fake' took 5 environment steps; the job's "
+        "env_step_budget is 0."
+    )

@@ -1,0 +1,148 @@
+from __future__ import annotations
+
+import csv
+import json
+import re
+import sqlite3
+import subprocess
+import sys
+
+import pytest
+
+from harness.sweep.row import COLUMN_NAMES, failed_row, now, to_json
+from harness.sweep.spec import Job
+from harness.sweep.store import (
+    ResultsStore,
+    StoreCorruptedError,
+    StoreError,
+    StoreLockedError,
+    read_rows,
+)
+
+
+def job(seed=0):
+    return Job("s", "gridworld", "fake", "sweep-fake", {}, "none", {}, 3, 0, seed, 2, 0)
+
+
+def ok_row(seed=0, mean=-8.0):
+    row = failed_row(job(seed), "", started_at=now())
+    row.update(status="ok", traceback=None, mean_return=mean, episode_returns=to_json([mean]))
+    return row
+
+
+def test_rows_round_trip_and_ok_rows_are_never_replaced(tmp_path):
+    path = tmp_path / "deep" / "s.sqlite"
+    with ResultsStore.open(path, write=True) as store:
+        assert store.statuses() == {}
+        assert store.write(failed_row(job(0), "Traceback: boom", started_at=now()))
+        assert store.write(ok_row(1))
+        assert store.statuses() == {job(0).key: "failed", job(1).key: "ok"}
+        # A retried job replaces its failed row; a successful row stays.
+        assert store.write(ok_row(0, mean=-9.0))
+        assert not store.write(ok_row(1, mean=-100.0))
+    rows = read_rows(path)
+    assert [(r["seed"], r["status"], r["mean_return"], r["episode_returns"]) for r in rows] == [
+        (0, "ok", -9.0, [-9.0]),
+        (1, "ok", -8.0, [-8.0]),
+    ]
+    assert rows[0]["learner_options"] == {} and rows[0]["share"] == 0.0
+    assert json.loads(read_rows(path, decode=False)[0]["episode_returns"]) == [-9.0]
+    with sqlite3.connect(path) as c:
+        assert c.execute("PRAGMA journal_mode").fetchone() == ("wal",)
+
+
+def test_export_writes_every_column(tmp_path):
+    path = tmp_path / "s.sqlite"
+    with ResultsStore.open(path, write=True) as store:
+        store.write(ok_row(0))
+        store.write(failed_row(job(1), "Traceback (most recent call last):\nValueError: x", started_at=now()))
+        assert store.export_csv(tmp_path / "out" / "rows.csv") == 2
+    with (tmp_path / "out" / "rows.csv").open() as f:
+        reader = csv.DictReader(f)
+        rows = list(reader)
+    assert tuple(reader.fieldnames) == COLUMN_NAMES
+    assert [(r["seed"], r["status"], r["mean_return"]) for r in rows] == [
+        ("0", "ok", "-8.0"),
+        ("1", "failed", ""),
+    ]
+    assert rows[1]["traceback"].endswith("ValueError: x")
+    assert json.loads(rows[0]["versions"])["harness"] == "0.1.0"
+
+
+def test_a_file_that_is_not_sqlite_is_refused_and_untouched(tmp_path):
+    path = tmp_path / "notes.sqlite"
+    path.write_bytes(b"my thesis notes\n" * 100)
+    before = path.read_bytes()
+    for write in (True, False):
+        with pytest.raises(StoreCorruptedError, match=re.escape(f"{path} is not a SQLite database")):
+            ResultsStore(path, write=write)
+    assert path.read_bytes() == before
+
+
+def test_a_damaged_store_is_refused_and_untouched(tmp_path):
+    path = tmp_path / "s.sqlite"
+    with ResultsStore.open(path, write=True) as store:
+        for seed in range(50):
+            store.write(ok_row(seed))
+    with sqlite3.connect(path) as c:
+        c.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+    data = bytearray(path.read_bytes())
+    data[100:] = b"\xff" * (len(data) - 100)  # keep the header, ruin every page
+    path.write_bytes(bytes(data))
+    with pytest.raises(StoreCorruptedError, match=re.escape(f"{path} is damaged or not a harness")):
+        ResultsStore(path, write=True)
+    assert path.read_bytes() == bytes(data)
+
+
+def test_another_programs_database_is_refused(tmp_path):
+    path = tmp_path / "other.db"
+    with sqlite3.connect(path) as c:
+        c.execute("CREATE TABLE people (name TEXT)")
+    before = path.read_bytes()
+    with pytest.raises(
+        StoreCorruptedError, match=re.escape("it is a SQLite database with other tables (people)")
+    ):
+        ResultsStore(path, write=True)
+    assert path.read_bytes() == before
+
+
+def test_a_store_locked_by_another_process_is_refused_and_untouched(tmp_path):
+    path = tmp_path / "s.sqlite"
+    with ResultsStore.open(path, write=True) as store:
+        store.write(ok_row(0))
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sqlite3, sys, time\n"
+            f"c = sqlite3.connect({str(path)!r}, isolation_level=None)\n"
+            "c.execute('BEGIN EXCLUSIVE'); print('locked', flush=True); sys.stdin.read()",
+        ],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert holder.stdout.readline() == "locked\n"
+        before = path.read_bytes()
+        with pytest.raises(StoreLockedError, match=re.escape(f"{path} is locked by another process")):
+            ResultsStore(path, write=True)
+        assert path.read_bytes() == before
+    finally:
+        holder.communicate("")
+    assert [r["seed"] for r in read_rows(path)] == [0]
+
+
+def test_two_writers_are_refused(tmp_path):
+    path = tmp_path / "s.sqlite"
+    with ResultsStore.open(path, write=True):
+        with pytest.raises(StoreLockedError, match="is being written by another sweep"):
+            ResultsStore(path, write=True)
+        assert read_rows(path) == []  # readers are welcome
+    with ResultsStore.open(path, write=True):
+        pass
+
+
+def test_reading_a_missing_store(tmp_path):
+    with pytest.raises(StoreError, match=re.escape(f"No results store at {tmp_path / 'x.sqlite'}.")):
+        read_rows(tmp_path / "x.sqlite")
