@@ -98,9 +98,7 @@ class Corruption(abc.ABC):
 
     def __init__(self, options: Any = None) -> None:
         if not isinstance(options, self.Options):
-            options = build_options(
-                self.Options, options, owner=f"corruption {type(self).__name__}"
-            )
+            options = build_options(self.Options, options, owner=f"corruption '{self.label}'")
         self.options = options
 
     @classmethod
@@ -146,8 +144,8 @@ class Corruption(abc.ABC):
         made = self._corrupt(spec, originals, count, seed=derive_seed(seed, self.label))
         if len(made.trajectories) != count:
             raise RuntimeError(
-                f"Corruption '{self.label}' made {len(made.trajectories)} demonstrations; "
-                f"{count} were asked for."
+                f"Corruption '{self.label}' made {len(made.trajectories)} demonstrations, "
+                f"but was asked for {count}."
             )
         changed = None
         if self.relabels:
@@ -265,8 +263,8 @@ def _check_arguments(
     n_clean = int(np.count_nonzero(~demos.corrupted))
     if replace and count > n_clean:
         raise ValueError(
-            f"Cannot replace {count} demonstrations: the dataset has only {n_clean} clean "
-            f"ones (of {len(demos)})."
+            f"Cannot corrupt {count} of the given demonstrations in replace mode: the dataset "
+            f"has only {n_clean} clean ones (of {len(demos)})."
         )
 
 

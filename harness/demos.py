@@ -35,6 +35,7 @@ import json
 import os
 import shutil
 import uuid
+import warnings
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -282,7 +283,9 @@ def save(demos: Demonstrations, path: Path | str, *, overwrite: bool = False) ->
     tmp = path.parent / f".{path.name}.partial-{uuid.uuid4().hex[:12]}"
     try:
         tmp.mkdir()
-        with _quiet_datasets():
+        with _quiet_datasets(), warnings.catch_warnings():
+            # imitation encodes every step's info with jsonpickle, which warns each time.
+            warnings.filterwarnings("ignore", "keys will default", DeprecationWarning)
             serialize.save(tmp / TRAJECTORIES_DIR, demos.trajectories)
         first = demos.trajectories[0]
         meta = {
@@ -367,30 +370,45 @@ def _check_files(path: Path, meta: dict[str, Any]) -> None:
             )
 
 
+#: Start of imitation's ``Trajectory`` validation messages, and the field each blames.
+_IMITATION_ERRORS = {
+    "Degenerate trajectory": "acts",
+    "expected one more observations than actions": "obs",
+    "infos when present": "infos",
+    "rewards must be 1D": "rews",
+    "rewards dtype": "rews",
+}
+
+
+def _blamed_field(exc: Exception) -> str | None:
+    message = str(exc)
+    return next((f for start, f in _IMITATION_ERRORS.items() if message.startswith(start)), None)
+
+
 def _read_trajectories(
     where: Path, dtypes: dict[str, str] | None = None
 ) -> list[TrajectoryWithRew]:
     """Read an imitation trajectory file or directory into plain ``TrajectoryWithRew`` objects."""
+    import datasets
     import jsonpickle
-    from imitation.data import huggingface_utils, serialize
+    from imitation.data import serialize
     from imitation.data.types import TrajectoryWithRew
 
     try:
         with _quiet_datasets():
             raw = serialize.load(where)
+            # The infos column, still encoded: most datasets hold only "{}".
+            encoded = datasets.load_from_disk(str(where))["infos"] if where.is_dir() else None
     except Exception as exc:  # datasets/pyarrow/numpy raise many types for unreadable data
         raise DatasetError(where, f"cannot be read as imitation trajectories ({exc}).") from exc
-    encoded = (
-        raw.dataset["infos"]
-        if isinstance(raw, huggingface_utils.TrajectoryDatasetSequence)
-        else None
-    )
     trajectories = []
     for i in range(len(raw)):
         try:
             t = raw[i]
         except Exception as exc:
-            raise DatasetError(where, f"cannot be read ({exc}).", trajectory=i) from exc
+            raise DatasetError(
+                where, f"cannot be read ({exc}).", trajectory=i, field=_blamed_field(exc)
+            ) from exc
         if not isinstance(t, TrajectoryWithRew):
             raise DatasetError(
                 where,
@@ -423,7 +441,7 @@ def _read_trajectories(
                 )
             )
         except ValueError as exc:
-            raise DatasetError(where, str(exc), trajectory=i) from exc
+            raise DatasetError(where, str(exc), trajectory=i, field=_blamed_field(exc)) from exc
     return trajectories
 
 
@@ -455,10 +473,11 @@ def validate(
 
     Always: at least one trajectory; every trajectory non-empty, with finite
     observations, actions and rewards, and the same per-step shapes and dtypes
-    as the first. With ``spec``: observation and action shapes match its
-    spaces, actions lie in the action space, and discrete observations in the
-    observation space. (Box observations are only checked for shape: some
-    environments, LunarLander's among them, leave their declared bounds.)
+    as the first. With ``spec``: no more steps than its horizon, observation
+    and action shapes match its spaces, actions lie in the action space, and
+    discrete observations in the observation space. (Box observations are
+    only checked for shape: some environments, LunarLander's among them,
+    leave their declared bounds.)
 
     Args:
         trajectories: The trajectories.
@@ -497,6 +516,13 @@ def validate(
                 )
         if spaces is None:
             continue
+        if len(t.acts) > spec.horizon:
+            raise DatasetError(
+                where,
+                f"has {len(t.acts)} steps, more than {spec.name}'s horizon of {spec.horizon}.",
+                trajectory=i,
+                field="acts",
+            )
         for name, space in zip(("obs", "acts"), spaces, strict=True):
             values = np.asarray(getattr(t, name))
             if values.shape[1:] != space.shape:

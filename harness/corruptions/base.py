@@ -98,13 +98,13 @@ class RelabelCorruption(Corruption):
         n_actions = discrete_actions(spec, f"corruption '{self.label}'")
         rng = np.random.default_rng(seed)
         made = []
-        for original in originals:
+        for i, original in enumerate(originals):
             actions = np.asarray(original.acts)
             new = np.asarray(self.relabel(actions, n_actions, rng))
-            if new.shape != actions.shape or not np.all((new >= 0) & (new < n_actions)):
+            if not np.issubdtype(new.dtype, np.integer) or np.any((new < 0) | (new >= n_actions)):
                 raise ValueError(
-                    f"Corruption '{self.label}' relabeled a demonstration with actions outside "
-                    f"0..{n_actions - 1} or of the wrong shape {new.shape}."
+                    f"Corruption '{self.label}' gave demonstration {i} of the {len(originals)} "
+                    f"it relabels actions outside 0..{n_actions - 1} (dtype {new.dtype})."
                 )
             made.append(dataclasses.replace(original, acts=new.astype(actions.dtype)))
         return Corrupted(tuple(made))

@@ -367,9 +367,6 @@ def train(
         )
     venv.close()
 
-    zip_path, record_path = expert_paths(spec.name, folder)
-    zip_path.parent.mkdir(parents=True, exist_ok=True)
-    model.save(zip_path)
     record = {
         "env": spec.name,
         "gym_id": spec.gym_id,
@@ -384,12 +381,18 @@ def train(
             "python": platform.python_version(),
         },
         "obs_normalization": None if normalization is None else normalization.to_json(),
+        "evaluation": evaluate_expert(
+            spec, SB3Expert(model, normalization, seed=0), episodes=eval_episodes
+        ),
     }
+    zip_path, record_path = expert_paths(spec.name, folder)
+    zip_path.parent.mkdir(parents=True, exist_ok=True)
+    # Write beside the targets, then rename: a crash never leaves a zip without its record.
+    model.save(zip_path.with_suffix(".zip.tmp"))
+    record_path.with_suffix(".json.tmp").write_text(json.dumps(record, indent=2) + "\n")
+    zip_path.with_suffix(".zip.tmp").replace(zip_path)
+    record_path.with_suffix(".json.tmp").replace(record_path)
     _load_model.cache_clear()
-    record["evaluation"] = evaluate_expert(
-        spec, load_trained(spec.name, 0, zip_path.parent), episodes=eval_episodes
-    )
-    record_path.write_text(json.dumps(record, indent=2) + "\n")
     return record
 
 

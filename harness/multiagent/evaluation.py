@@ -1,4 +1,4 @@
-"""Evaluating a shared policy by its team return, and measuring the reference returns.
+"""Evaluating a shared policy by its team return.
 
 The learned policy controls every agent (parameter sharing: each agent feeds
 it its own observation plus its identity). The score of an episode is the
@@ -12,9 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from harness.corruptions.policies import UniformPolicy
 from harness.demos import episode_seeds
-from harness.envs.spec import ReferenceReturns
 from harness.evaluation import Evaluation
 from harness.multiagent.rollout import rollout_joint
 
@@ -47,22 +45,3 @@ def evaluate_team(
     reference = spec.reference
     normalized = None if reference is None else float(reference.normalize(float(returns.mean())))
     return Evaluation(returns, lengths, normalized)
-
-
-def measure_references(spec: MultiAgentEnvSpec, *, episodes: int, seed: int) -> ReferenceReturns:
-    """Measure the team returns of a random team and of the greedy expert team.
-
-    Both are evaluated with ``seed``, so they face the same start states.
-    """
-    random_team = evaluate_team(
-        UniformPolicy(int(spec.spaces[1].n), seed), spec, episodes=episodes, seed=seed
-    )
-    expert_team = evaluate_team(spec.load_expert(seed), spec, episodes=episodes, seed=seed)
-    return ReferenceReturns(
-        random=random_team.mean,
-        expert=expert_team.mean,
-        episodes=episodes,
-        seed=seed,
-        random_std=float(random_team.returns.std()),
-        expert_std=float(expert_team.returns.std()),
-    )

@@ -132,7 +132,7 @@ def from_joint(
 
 
 def _per_agent_record(record: dict[str, Any], corrupted: list[bool], n: int) -> None:
-    """Move a record's joint ``indices`` to ``episodes``; list the corrupted trajectories instead."""
+    """Move joint ``indices`` to ``episodes``; ``indices`` then lists the corrupted trajectories."""
     record["episodes"] = [int(j) for j in record["indices"]]
     record["indices"] = [
         j * n + k for j in record["episodes"] for k in range(n) if corrupted[j * n + k]

@@ -97,18 +97,19 @@ class Executor(abc.ABC):
 
 
 def _exit_with_parent(parent: int) -> None:
-    # A driver killed by SIGKILL cannot stop its workers; they notice that
-    # they were orphaned and exit, so no job keeps running unobserved.
+    # A driver killed by SIGKILL cannot stop its workers. Its fork server
+    # exits when the driver does; the workers notice that they were orphaned
+    # and exit too, so no job keeps running unobserved.
     while True:
         time.sleep(0.5)
         if os.getppid() != parent:
             os._exit(1)
 
 
-def _worker_main(connection: Connection, parent: int) -> None:
+def _worker_main(connection: Connection) -> None:
     # Ctrl-C in a terminal reaches the whole process group; the driver decides.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
     from harness.sweep import job as job_module
 
     with contextlib.suppress(Exception):
@@ -149,12 +150,24 @@ def _death_message(job: Job, exitcode: int | None) -> str:
     )
 
 
+def _worker_context() -> multiprocessing.context.BaseContext:
+    from harness.sweep.job import HEAVY_MODULES
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(list(HEAVY_MODULES))
+    return context
+
+
 class LocalExecutor(Executor):
     """A pool of worker processes on this machine, one job at a time each.
 
-    Workers are started with ``spawn`` (a clean interpreter, safe with torch
-    and threads), import the heavy libraries once, and run jobs until shut
-    down. A worker whose job times out is killed; a dead worker is replaced.
+    Workers are forked from a ``forkserver`` process that imported the heavy
+    libraries once (:data:`harness.sweep.job.HEAVY_MODULES`), so a worker
+    starts in milliseconds, shares no state with the driver (safe with torch
+    and threads), and replacing a killed one is cheap. Each runs jobs until
+    shut down. A worker whose job times out is killed; a dead worker is replaced.
 
     Args:
         workers: Number of worker processes; one per core by default.
@@ -168,7 +181,7 @@ class LocalExecutor(Executor):
         self.slots = workers or default_workers()
         if self.slots < 1:
             raise ValueError(f"workers must be at least 1, got {workers}.")
-        self._context = multiprocessing.get_context("spawn")
+        self._context = _worker_context()
         self._workers: list[_Worker] = []
         self._queue: deque[Job] = deque()
         self._startup_failures = 0
@@ -176,7 +189,7 @@ class LocalExecutor(Executor):
     def _start_worker(self) -> _Worker:
         ours, theirs = self._context.Pipe()
         process = self._context.Process(
-            target=_worker_main, args=(theirs, os.getpid()), name="harness-sweep-worker"
+            target=_worker_main, args=(theirs,), name="harness-sweep-worker"
         )
         saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
         os.environ.update({k: os.environ.get(k) or v for k, v in SINGLE_THREAD_ENV.items()})

@@ -8,6 +8,7 @@ raises, an option that does not convert, a budget overrun) becomes a row with
 
 from __future__ import annotations
 
+import importlib
 import time
 import traceback
 from typing import Any
@@ -27,20 +28,23 @@ class BudgetExceededError(RuntimeError):
     """A learner took more environment steps than the job's budget."""
 
 
+#: Modules every job imports; workers import them before their first job, so
+#: that the import time counts neither toward a job's timeout nor its timings.
+HEAVY_MODULES = (
+    "torch",
+    "imitation.data.types",
+    "stable_baselines3.common.evaluation",
+    "harness.demos",
+    "harness.detection",
+    "harness.evaluation",
+    "harness.plugins",
+)
+
+
 def warm_up() -> None:
-    """Import the heavy libraries a job uses.
-
-    Workers call this before taking their first job so that the import time
-    counts neither toward a job's timeout nor toward its timings.
-    """
-    import imitation.data.types  # noqa: F401
-    import stable_baselines3.common.evaluation  # noqa: F401
-    import torch  # noqa: F401
-
-    import harness.demos  # noqa: F401
-    import harness.detection  # noqa: F401
-    import harness.evaluation  # noqa: F401
-    import harness.plugins  # noqa: F401
+    """Import :data:`HEAVY_MODULES`."""
+    for module in HEAVY_MODULES:
+        importlib.import_module(module)
 
 
 def run_job(job: Job) -> dict[str, Any]:

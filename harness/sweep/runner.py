@@ -9,13 +9,17 @@ every finished row stays, and running the same sweep again resumes.
 
 from __future__ import annotations
 
+import signal
+import threading
 import time
 from collections import Counter, deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -112,6 +116,37 @@ def _progress(console: Console, enabled: bool) -> Progress:
     )
 
 
+class _Interrupts:
+    """Turns the first Ctrl-C into a flag the sweep loop checks between rows.
+
+    So a row the executor handed back is always written, never lost half-way;
+    a second Ctrl-C raises ``KeyboardInterrupt`` at once. Outside the main
+    thread (where handlers cannot be installed) Ctrl-C raises as usual.
+    """
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: Any = None
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __enter__(self) -> _Interrupts:
+        # A process started with Ctrl-C ignored (nohup, a background job) keeps ignoring it.
+        if (
+            threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN
+        ):
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+
 def pending_jobs(jobs: Sequence[Job], statuses: dict[str, str], *, retry_failed: bool) -> list[Job]:
     """Return the jobs still to run: not in the store, or failed when ``retry_failed``."""
     return [
@@ -168,7 +203,8 @@ def run_sweep(
         skipped = len(jobs) - len(todo)
         if skipped:
             console.print(
-                f"{skipped} of {len(jobs)} jobs are already in {store.path}; skipping them."
+                f"{skipped} of {len(jobs)} jobs are already in {store.path}; skipping them.",
+                soft_wrap=True,
             )
         in_flight = 0
         if isinstance(executor, str):
@@ -177,28 +213,30 @@ def run_sweep(
             )
         bar = _progress(console, progress)
         try:
-            with executor, bar:
+            with _Interrupts() as interrupts, executor, bar:
                 task = bar.add_task(spec.name, total=len(todo), ok=0, failed=0, running=0)
-                while todo or in_flight:
+                while (todo or in_flight) and not interrupts.requested:
                     while todo and in_flight < executor.slots:
                         executor.submit(todo.popleft())
                         in_flight += 1
                     for row in executor.wait(POLL_SECONDS):
-                        in_flight -= 1
                         store.write(row)
+                        in_flight -= 1
                         counts[row["status"]] += 1
                         if row["status"] != "ok":
                             failure = Failure(by_key[row["job_key"]], _last_line(row["traceback"]))
                             failures.append(failure)
+                            what = escape(f"{failure.job.describe()}: {failure.error}")
                             bar.console.print(
-                                f"[red]failed[/] {failure.job.describe()}: {failure.error}",
-                                markup=True,
+                                f"[red]failed[/] {what}",
                                 highlight=False,
+                                soft_wrap=True,
                             )
                         bar.advance(task)
                     bar.update(
                         task, ok=counts["ok"], failed=counts["failed"], running=executor.running
                     )
+                interrupted = interrupts.requested
         except KeyboardInterrupt:
             interrupted = True
         statuses = store.statuses()
@@ -230,6 +268,7 @@ def print_summary(summary: Summary, console: Console | None = None) -> None:
         + (f", {summary.abandoned} abandoned" if summary.interrupted else "")
         + f", of {summary.total} jobs. Store: {summary.store}",
         highlight=False,
+        soft_wrap=True,
     )
     table = Table(title="jobs in the store, by learner", title_justify="left")
     for column in ("learner", "ok", "failed", "missing"):

@@ -14,3 +14,10 @@ def grid():
 @pytest.fixture(scope="session")
 def clean(grid):
     return generate(grid, 4, seed=0)
+
+
+@pytest.fixture(scope="session")
+def mountaincar():
+    """MountainCar (three actions, a trained expert) and two clean demonstrations."""
+    spec = plugins.get_env("mountaincar")
+    return spec, generate(spec, 2, seed=0)

@@ -8,7 +8,7 @@ from imitation.data.types import TrajectoryWithRew
 
 from harness import Demonstrations, plugins
 from harness.corruptions.action_flip import ActionFlip
-from harness.demos import replay
+from harness.demos import generate, replay
 
 
 def grid_demo(acts: list[int]) -> Demonstrations:
@@ -73,3 +73,18 @@ def test_a_permutation_must_list_every_action_once(grid, clean) -> None:
         flip.apply(clean, grid, 1, seed=0)
     with pytest.raises(ValueError, match=re.escape("got [1, 0]")):
         ActionFlip({"permutation": (1, 0)}).apply(clean, grid, 1, seed=0)
+
+
+def test_mountaincar_keeps_no_push_the_middle_action(tmp_path) -> None:
+    spec = plugins.get_env("mountaincar")
+    clean = generate(spec, 2, seed=1)
+    out = ActionFlip().apply(clean, spec, 2, seed=0, replace=True)
+    for before, after, fraction in zip(
+        clean.trajectories,
+        out.trajectories,
+        out.info["corruptions"][0]["changed_fraction"],
+        strict=True,
+    ):
+        np.testing.assert_array_equal(after.obs, before.obs)
+        np.testing.assert_array_equal(after.acts, 2 - before.acts)  # left <-> right
+        assert fraction == np.mean(before.acts != 1)

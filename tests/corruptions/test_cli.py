@@ -63,5 +63,5 @@ def test_corrupt_refuses_to_overwrite(saved, capsys) -> None:
     argv = ["corrupt", str(saved), "--corruption", "random", "--count", "1", "--seed", "0"]
     assert main([*argv, "--out", str(saved)]) == 2
     assert "already exists; refusing to overwrite it" in capsys.readouterr().err
-    assert main([*argv, "--out", str(saved), "--overwrite"]) == 0
+    assert main([*argv, "--out", str(saved), "--force"]) == 0
     assert load(saved).corrupted.tolist() == [False] * 4 + [True]

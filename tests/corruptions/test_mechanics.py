@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 
 import numpy as np
 import pytest
 
 from harness import Demonstrations, plugins
-from harness.corruption import derive_seed
+from harness.corruption import Corrupted, Corruption, derive_seed
 from harness.corruptions.action_flip import ActionFlip
+from harness.corruptions.base import RelabelCorruption
 from harness.corruptions.random_rollouts import RandomRollouts
 from harness.demos import episode_seeds, generate, rollouts
 from harness.envs.spec import EnvSpec
@@ -34,7 +36,8 @@ def test_replace_picks_among_the_clean_demonstrations_only(grid, clean) -> None:
     with pytest.raises(
         ValueError,
         match=re.escape(
-            "Cannot replace 1 demonstrations: the dataset has only 0 clean ones (of 4)."
+            "Cannot corrupt 1 of the given demonstrations in replace mode: the dataset has "
+            "only 0 clean ones (of 4)."
         ),
     ):
         ActionFlip().apply(twice, grid, 1, seed=0, replace=True)
@@ -115,3 +118,73 @@ def test_needs_a_discrete_action_space() -> None:
         ),
     ):
         ActionFlip().apply(data, pendulum, 1, seed=0, replace=True)
+
+
+class Shift(RelabelCorruption):
+    """Adds a constant to every action (a plugin author's mistake, made on purpose)."""
+
+    name = "shift"
+
+    def __init__(self, by: int) -> None:
+        super().__init__()
+        self.by = by
+
+    def relabel(self, actions, n_actions, rng):
+        return actions + self.by
+
+
+class Truncate(Corruption):
+    """Relabels by dropping the last step, or makes one demonstration too many."""
+
+    name = "truncate"
+
+    def __init__(self, extra: bool) -> None:
+        super().__init__()
+        self.extra = extra
+
+    def _corrupt(self, spec, originals, count, *, seed):
+        short = [
+            dataclasses.replace(t, obs=t.obs[:-1], acts=t.acts[:-1], rews=t.rews[:-1])
+            for t in originals
+        ]
+        return Corrupted(tuple(short + short[:1] if self.extra else short))
+
+
+def test_checks_what_a_relabeling_corruption_returns(grid, clean) -> None:
+    with pytest.raises(
+        ValueError,
+        match=re.escape("'shift' gave demonstration 0 of the 2 it relabels actions outside 0..3"),
+    ):
+        Shift(4).apply(clean, grid, 2, seed=0)
+    with pytest.raises(
+        ValueError, match=re.escape("'shift' left trajectory 4 unchanged (every action kept)")
+    ):
+        Shift(0).apply(clean, grid, 1, seed=0)
+    with pytest.raises(
+        ValueError, match=re.escape("'truncate' gave trajectory 4 actions of shape")
+    ):
+        Truncate(extra=False).apply(clean, grid, 1, seed=0)
+    with pytest.raises(
+        RuntimeError, match=re.escape("'truncate' made 2 demonstrations, but was asked for 1.")
+    ):
+        Truncate(extra=True).apply(clean, grid, 1, seed=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class Team(EnvSpec):
+    """A multi-agent spec in miniature: it corrupts joint demonstrations itself."""
+
+    def corrupt(self, corruption, demos, count, *, seed, replace=False):
+        return ("joint", corruption.name, len(demos), count, seed, replace)
+
+
+def test_a_multiagent_spec_applies_the_corruption_itself(grid, clean) -> None:
+    team = Team("gridworld", grid.gym_id, 25, "", grid.expert, kind="pettingzoo")
+    assert ActionFlip().apply(clean, team, 2, seed=1, replace=True) == (
+        "joint",
+        "action-flip",
+        4,
+        2,
+        1,
+        True,
+    )

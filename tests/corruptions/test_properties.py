@@ -1,4 +1,4 @@
-"""Properties every built-in corruption has, checked on the grid world with hypothesis."""
+"""Properties of every built-in corruption: on the grid world (hypothesis) and MountainCar."""
 
 from __future__ import annotations
 
@@ -18,13 +18,6 @@ BUILTIN = [
     if plugins.corruptions.info(n).value.startswith("harness.corruptions.")
 ]
 
-EXAMPLES = settings(max_examples=12, deadline=None)
-
-
-def snapshot(demos):
-    """A deep copy of everything in a dataset, arrays included."""
-    return copy.deepcopy(demos)
-
 
 def assert_same(a, b) -> None:
     assert len(a) == len(b)
@@ -37,18 +30,15 @@ def assert_same(a, b) -> None:
     assert (a.env, a.seed, a.sources, a.info) == (b.env, b.seed, b.sources, b.info)
 
 
-@pytest.mark.parametrize("name", BUILTIN)
-@EXAMPLES
-@given(count=st.integers(0, 4), seed=st.integers(0, 2**32), replace=st.booleans())
-def test_corruption_properties(name, grid, clean, count, seed, replace) -> None:
+def check_properties(name, spec, clean, count, seed, replace) -> None:
     corruption = plugins.make_corruption(name)
-    before = snapshot(clean)
+    before = copy.deepcopy(clean)
 
-    out = corruption.apply(clean, grid, count, seed=seed, replace=replace)
+    out = corruption.apply(clean, spec, count, seed=seed, replace=replace)
 
     # The input is untouched, the same seed gives the same output.
     assert_same(clean, before)
-    assert_same(out, corruption.apply(clean, grid, count, seed=seed, replace=replace))
+    assert_same(out, corruption.apply(clean, spec, count, seed=seed, replace=replace))
     # Exactly `count` corrupted, in the positions the record names.
     assert len(out) == len(clean) + (0 if replace else count)
     assert int(out.corrupted.sum()) == count
@@ -60,12 +50,12 @@ def test_corruption_properties(name, grid, clean, count, seed, replace) -> None:
         replace,
         seed,
     )
-    assert (out.env, out.seed, out.info["clean_seed"]) == ("gridworld", seed, clean.seed)
+    assert (out.env, out.seed, out.info["clean_seed"]) == (spec.name, seed, clean.seed)
     assert len(out.info["episode_seeds"]) == len(out)
-    n_actions = grid.spaces[1].n
+    n_actions = spec.spaces[1].n
     for i, trajectory in enumerate(out.trajectories):
-        # Actions stay inside the action space.
-        assert np.issubdtype(trajectory.acts.dtype, np.integer)
+        # Actions stay inside the action space, with the dataset's dtype.
+        assert trajectory.acts.dtype == clean.trajectories[0].acts.dtype
         assert np.all((trajectory.acts >= 0) & (trajectory.acts < n_actions))
         if not out.corrupted[i]:
             # A clean demonstration is the given one, unchanged, in its place.
@@ -76,14 +66,28 @@ def test_corruption_properties(name, grid, clean, count, seed, replace) -> None:
         assert out.sources[i] == name
         if replace:
             assert trajectory is not clean.trajectories[i]
-    if corruption.relabels:
-        # Labels match what changed: every corrupted demonstration has new actions.
-        for fraction, i in zip(record["changed_fraction"], record["indices"], strict=True):
-            acts = out.trajectories[i].acts
-            if replace:
-                source = clean.trajectories[i]
-                np.testing.assert_array_equal(out.trajectories[i].obs, source.obs)
-                assert fraction == pytest.approx(np.mean(acts != source.acts))
-            assert 0 < fraction <= 1
-    else:
+    if not corruption.relabels:
         assert record["changed_fraction"] is None
+        return
+    # Labels match what changed: every corrupted demonstration has new actions on
+    # the states of an expert demonstration.
+    for fraction, i in zip(record["changed_fraction"], record["indices"], strict=True):
+        assert 0 < fraction <= 1
+        if replace:
+            source = clean.trajectories[i]
+            np.testing.assert_array_equal(out.trajectories[i].obs, source.obs)
+            assert fraction == pytest.approx(np.mean(out.trajectories[i].acts != source.acts))
+
+
+@pytest.mark.parametrize("name", BUILTIN)
+@settings(max_examples=12, deadline=None)
+@given(count=st.integers(0, 4), seed=st.integers(0, 2**32), replace=st.booleans())
+def test_properties_on_the_grid_world(name, grid, clean, count, seed, replace) -> None:
+    check_properties(name, grid, clean, count, seed, replace)
+
+
+@pytest.mark.parametrize("name", BUILTIN)
+@pytest.mark.parametrize("replace", [False, True])
+def test_properties_on_mountaincar(name, replace, mountaincar) -> None:
+    spec, clean = mountaincar
+    check_properties(name, spec, clean, 2, 7, replace)

@@ -25,6 +25,18 @@ def test_trajectories_replay_from_their_recorded_seed(name, replace, grid, clean
         assert replayed.terminal == trajectory.terminal
 
 
+@pytest.mark.parametrize("name", ["random", "structured-adversary"])
+def test_mountaincar_rollouts_replay_and_never_reach_the_flag(name, mountaincar) -> None:
+    spec, clean = mountaincar
+    out = plugins.make_corruption(name).apply(clean, spec, 2, seed=0)
+    for i in (2, 3):
+        trajectory = out.trajectories[i]
+        replayed = replay(spec, trajectory.acts, out.info["episode_seeds"][i])
+        np.testing.assert_array_equal(replayed.obs, trajectory.obs)
+        # Neither the random policy nor the reversed expert climbs the hill.
+        assert len(trajectory.acts) == spec.horizon and not trajectory.terminal
+
+
 def test_grid_adversary_walks_to_the_upper_left_corner_and_never_reaches_the_goal(
     grid, clean
 ) -> None:

@@ -73,7 +73,8 @@ def test_canonical_json_round_trips(tmp_path) -> None:
         ),
         (
             lambda d: d["experiments"][1].update(accuracy=83),
-            "g.json, experiment 'adversarial': field 'accuracy' must be a number in [0, 1], got 83.",
+            "g.json, experiment 'adversarial': field 'accuracy' must be a number in [0, 1], "
+            "got 83.",
         ),
         (
             lambda d: d["experiments"][0]["weights"].__setitem__(1, "half"),

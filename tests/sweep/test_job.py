@@ -83,7 +83,11 @@ def test_a_learner_that_raises_gives_a_failed_row_with_its_traceback():
 def test_a_learner_over_its_step_budget_fails():
     row = run_job(fake_job(env_steps=5))
     assert row["status"] == "failed"
-    assert row["traceback"].rstrip().endswith(
-        "BudgetExceededError: Learner 'sweep-fake' took 5 environment steps; the job's "
-        "env_step_budget is 0."
+    assert (
+        row["traceback"]
+        .rstrip()
+        .endswith(
+            "BudgetExceededError: Learner 'sweep-fake' took 5 environment steps; the job's "
+            "env_step_budget is 0."
+        )
     )

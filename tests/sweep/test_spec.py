@@ -106,8 +106,12 @@ def test_option_strings_key_the_same_as_typed_values(suite):
         {"sweep-fake": {"sleep": "1e-3"}}
     )
     assert [j.learner_options for j in typed.jobs()][0] == {"sleep": 0.001}
-    relabelled = [j.key for j in flags.override(learners={"fake": {"learner": "sweep-fake"}})
-                  .with_options({"fake": {"sleep": "1e-3"}}).jobs()]
+    relabelled = [
+        j.key
+        for j in flags.override(learners={"fake": {"learner": "sweep-fake"}})
+        .with_options({"fake": {"sleep": "1e-3"}})
+        .jobs()
+    ]
     assert relabelled == [j.key for j in typed.jobs()]
 
 
@@ -174,7 +178,9 @@ def test_unknown_plugins_and_options_fail_before_running(suite, changes, message
 
 def test_finding_suites(tmp_path):
     assert "example" in list_suites()
-    with pytest.raises(SpecError, match=re.escape("No suite named 'exampel'. Did you mean 'example'?")):
+    with pytest.raises(
+        SpecError, match=re.escape("No suite named 'exampel'. Did you mean 'example'?")
+    ):
         load_suite("exampel")
     with pytest.raises(SpecError, match=re.escape(f"Suite file '{tmp_path / 'no.toml'}' does not")):
         load_suite(tmp_path / "no.toml")

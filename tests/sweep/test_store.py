@@ -55,7 +55,11 @@ def test_export_writes_every_column(tmp_path):
     path = tmp_path / "s.sqlite"
     with ResultsStore.open(path, write=True) as store:
         store.write(ok_row(0))
-        store.write(failed_row(job(1), "Traceback (most recent call last):\nValueError: x", started_at=now()))
+        store.write(
+            failed_row(
+                job(1), "Traceback (most recent call last):\nValueError: x", started_at=now()
+            )
+        )
         assert store.export_csv(tmp_path / "out" / "rows.csv") == 2
     with (tmp_path / "out" / "rows.csv").open() as f:
         reader = csv.DictReader(f)
@@ -74,7 +78,9 @@ def test_a_file_that_is_not_sqlite_is_refused_and_untouched(tmp_path):
     path.write_bytes(b"my thesis notes\n" * 100)
     before = path.read_bytes()
     for write in (True, False):
-        with pytest.raises(StoreCorruptedError, match=re.escape(f"{path} is not a SQLite database")):
+        with pytest.raises(
+            StoreCorruptedError, match=re.escape(f"{path} is not a SQLite database")
+        ):
             ResultsStore(path, write=write)
     assert path.read_bytes() == before
 
@@ -125,7 +131,9 @@ def test_a_store_locked_by_another_process_is_refused_and_untouched(tmp_path):
     try:
         assert holder.stdout.readline() == "locked\n"
         before = path.read_bytes()
-        with pytest.raises(StoreLockedError, match=re.escape(f"{path} is locked by another process")):
+        with pytest.raises(
+            StoreLockedError, match=re.escape(f"{path} is locked by another process")
+        ):
             ResultsStore(path, write=True)
         assert path.read_bytes() == before
     finally:
@@ -144,5 +152,7 @@ def test_two_writers_are_refused(tmp_path):
 
 
 def test_reading_a_missing_store(tmp_path):
-    with pytest.raises(StoreError, match=re.escape(f"No results store at {tmp_path / 'x.sqlite'}.")):
+    with pytest.raises(
+        StoreError, match=re.escape(f"No results store at {tmp_path / 'x.sqlite'}.")
+    ):
         read_rows(tmp_path / "x.sqlite")

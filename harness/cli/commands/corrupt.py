@@ -16,9 +16,9 @@ examples:
   harness corrupt demos/cart --corruption step-noise --count 2 --replace \\
       --opt p=0.3 --seed 1 --out demos/cart-noisy
 
-By default COUNT corrupted demonstrations are added to the given ones (made
+By default K corrupted demonstrations are added to the given ones (made
 from fresh expert episodes where the corruption relabels expert states);
---replace corrupts COUNT of the given ones instead. The output's meta.json
+--replace corrupts K of the given ones instead. The output's meta.json
 holds the labels ('corrupted', 'sources') and a record of the corruption
 under info.corruptions. `harness list` shows every corruption.
 """
@@ -54,7 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help="refuse DEMOS unless it is of this environment (default: the one it records)",
     )
-    parser.add_argument("--overwrite", action="store_true", help="replace an existing DIR")
+    parser.add_argument("--force", action="store_true", help="replace an existing DIR")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
         demos = load(args.demos, plugins.get_env(args.env) if args.env else None)
         spec = plugins.get_env(demos.env)
         out = corruption.apply(demos, spec, args.count, seed=args.seed, replace=args.replace)
-        save(out, args.out, overwrite=args.overwrite)
+        save(out, args.out, overwrite=args.force)
     except (RegistryError, ValueError, FileExistsError) as exc:
         # DatasetError and OptionError are ValueErrors; their messages name the file or key.
         print(f"harness corrupt: error: {exc}", file=sys.stderr)

@@ -106,6 +106,10 @@ class BeatsUniform:
         """Every non-empty subset."""
         return 2**n_demos - 1
 
+    def neighbours(self, weights: np.ndarray) -> list[np.ndarray]:
+        """None: the restarts, not local moves, deal with this step's local optima."""
+        return []
+
     def vertices(self, n_demos: int) -> Iterator[np.ndarray]:
         """Non-empty subsets by size, then lexicographically."""
         for size in range(1, n_demos + 1):

@@ -76,33 +76,25 @@ def stack_demos(
     """Validate discrete-action trajectories and stack them with their features.
 
     Args:
-        demos: imitation trajectories with observations ``(T + 1, *obs_shape)``
-            and integer actions ``(T,)`` (or ``(T, 1)``).
+        demos: imitation trajectories (which guarantee ``T >= 1`` actions and
+            ``T + 1`` observations) with integer actions ``(T,)`` or ``(T, 1)``.
         feature_map: A fitted state feature map.
         n_actions: Size of the discrete action space.
 
     Raises:
-        ValueError: A trajectory has no actions, a mismatched number of
-            observations, non-integer actions or actions outside
-            ``[0, n_actions)``; the message names the trajectory and the field.
+        ValueError: A trajectory has actions of another shape, non-integer
+            actions or actions outside ``[0, n_actions)``; the message names
+            the trajectory and the field.
     """
     actions, lengths = [], []
     for i, traj in enumerate(demos):
         acts = np.asarray(traj.acts)
-        obs = np.asarray(traj.obs)
         if acts.ndim == 2 and acts.shape[1] == 1:
             acts = acts[:, 0]
         if acts.ndim != 1:
             raise ValueError(
                 f"Demonstration {i}: field 'acts' has shape {acts.shape}; RM-ENT needs one "
                 "discrete action per step, shape (T,)."
-            )
-        if len(acts) == 0:
-            raise ValueError(f"Demonstration {i}: field 'acts' is empty.")
-        if len(obs) != len(acts) + 1:
-            raise ValueError(
-                f"Demonstration {i}: field 'obs' has {len(obs)} rows for {len(acts)} actions; "
-                "expected one more observation than actions."
             )
         if not np.all(np.equal(np.mod(acts, 1), 0)):
             raise ValueError(f"Demonstration {i}: field 'acts' holds non-integer actions.")

@@ -20,10 +20,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING
 
 import gymnasium as gym
-from threadpoolctl import threadpool_limits
 
 from harness.features import FeatureMap
 from harness.learner import FitResult, Learner
@@ -117,17 +116,8 @@ class RMENT(Learner):
     """RM-ENT: robust max-ent behavior cloning that weights out wrong demonstrations."""
 
     Options = RMENTOptions
-    #: BLAS threads while fitting. The solver's matrix products are small, and on
-    #: a busy machine (a sweep runs one job per core) BLAS threads only contend.
-    blas_threads: ClassVar[int] = 1
 
     def _fit(self, demos: Sequence[Trajectory], task: Task, *, seed: int) -> FitResult:
-        with threadpool_limits(limits=self.blas_threads, user_api="blas"):
-            return self._fit_single_threaded(demos, task, seed=seed)
-
-    def _fit_single_threaded(
-        self, demos: Sequence[Trajectory], task: Task, *, seed: int
-    ) -> FitResult:
         options: RMENTOptions = self.options
         if not isinstance(task.action_space, gym.spaces.Discrete):
             raise ValueError(

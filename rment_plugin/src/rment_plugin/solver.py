@@ -37,9 +37,14 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from rment_plugin.data import StackedDemos
 from rment_plugin.likelihood import InnerFit, WeightedMaxEnt, demo_scores
+
+
+#: BLAS threads while searching (see :meth:`Search.run`).
+BLAS_THREADS = 1
 
 
 @dataclass(frozen=True)
@@ -87,6 +92,10 @@ class WeightStep(Protocol):
         """Yield every vertex of the feasible set, in a deterministic order."""
         ...
 
+    def neighbours(self, weights: np.ndarray) -> list[np.ndarray]:
+        """Return vertices next to ``weights`` that the alternation alone cannot reach."""
+        ...
+
 
 @dataclass(frozen=True)
 class TopM:
@@ -122,6 +131,26 @@ class TopM:
         if self.m - whole <= 1e-12:
             return math.comb(n_demos, whole)
         return math.comb(n_demos, whole) * (n_demos - whole)
+
+    def neighbours(self, weights: np.ndarray) -> list[np.ndarray]:
+        """For a fractional ``M``: the vertices that move the fraction to another demonstration.
+
+        The fraction either swaps with a whole weight or moves to a zero one
+        (``D − 1`` moves, each an edge of the capped simplex). For fixed ``Λ``
+        the top-M step puts it on the ``(floor(M) + 1)``-th best score, but
+        after refitting ``Λ`` another place can be better, a move the top-M step
+        never proposes. An integer ``M`` has no such moves.
+        """
+        fractional = np.flatnonzero((weights > 0) & (weights < 1))
+        if len(fractional) == 0:
+            return []
+        j = fractional[0]
+        moves = []
+        for other in np.flatnonzero(np.arange(len(weights)) != j):
+            moved = weights.copy()
+            moved[other], moved[j] = weights[j], weights[other]
+            moves.append(moved)
+        return moves
 
     def vertices(self, n_demos: int) -> Iterator[np.ndarray]:
         """Every ``floor(M)``-subset, times every position of the fractional weight."""
@@ -206,11 +235,16 @@ class Search:
         return cached
 
     def run(self) -> Solution:
-        """Enumerate when the vertices are few enough, otherwise alternate from every start."""
-        n = self.data.n_demos
-        if self.step.n_vertices(n) <= self.settings.exact_limit:
-            return self._enumerate()
-        return self._alternate_from_starts()
+        """Enumerate when the vertices are few enough, otherwise alternate from every start.
+
+        BLAS runs single-threaded meanwhile: the products here are small and
+        many, and on a busy machine (a sweep runs one job per core) extra BLAS
+        threads only contend; that made L-BFGS-B's own vector steps 100x slower.
+        """
+        with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+            if self.step.n_vertices(self.data.n_demos) <= self.settings.exact_limit:
+                return self._enumerate()
+            return self._alternate_from_starts()
 
     def _enumerate(self) -> Solution:
         best: tuple[float, np.ndarray, InnerFit] | None = None
@@ -251,7 +285,10 @@ class Search:
         return self._solution(best, method="alternation", starts=len(starts))
 
     def _alternate(self, fit: InnerFit) -> tuple[float, np.ndarray, InnerFit]:
-        """Alternate the ``w``-step and the inner fit until ``w`` repeats or stops improving."""
+        """Alternate the ``w``-step and the inner fit, then try the step's neighbours.
+
+        Stops when ``w`` repeats or stops improving and no neighbour is better.
+        """
         weights = self.step.select(demo_scores(self.data, fit.params), fit.params)
         fit = self.fit(weights, fit.params)
         value = self.step.objective(weights, fit)
@@ -259,15 +296,27 @@ class Search:
             self._rounds += 1
             proposal = self.step.select(demo_scores(self.data, fit.params), fit.params)
             if np.array_equal(proposal, weights):
-                break
-            proposal_fit = self.fit(proposal, fit.params)
-            proposal_value = self.step.objective(proposal, proposal_fit)
+                proposal, proposal_fit, proposal_value = self._best_neighbour(weights, fit)
+            else:
+                proposal_fit = self.fit(proposal, fit.params)
+                proposal_value = self.step.objective(proposal, proposal_fit)
             # Exact block steps cannot increase the objective; stop on a tie so
             # that two equally good subsets cannot cycle.
             if proposal_value >= value - 1e-12:
                 break
             weights, fit, value = proposal, proposal_fit, proposal_value
         return value, weights, fit
+
+    def _best_neighbour(
+        self, weights: np.ndarray, fit: InnerFit
+    ) -> tuple[np.ndarray, InnerFit, float]:
+        best = (weights, fit, self.step.objective(weights, fit))
+        for neighbour in self.step.neighbours(weights):
+            neighbour_fit = self.fit(neighbour, fit.params)
+            value = self.step.objective(neighbour, neighbour_fit)
+            if value < best[2]:
+                best = (neighbour, neighbour_fit, value)
+        return best
 
     def _solution(
         self, best: tuple[float, np.ndarray, InnerFit], *, method: str, starts: int

@@ -1,0 +1,34 @@
+"""The committed leaderboards are exactly what the project's commands make from their rows."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from harness.leaderboard import gridworld_paper, report
+from harness.leaderboard.rows import read_csv
+
+LEADERBOARDS = Path(__file__).resolve().parents[2] / "leaderboards"
+
+
+def _committed() -> list[Path]:
+    return sorted(path.parent for path in LEADERBOARDS.glob(f"*/{report.ROWS_FILE}"))
+
+
+def test_the_quick_leaderboard_is_committed() -> None:
+    assert LEADERBOARDS / "quick" in _committed()
+
+
+@pytest.mark.parametrize("folder", _committed(), ids=lambda path: path.name)
+def test_committed_leaderboard_regenerates_byte_for_byte(folder: Path) -> None:
+    gridworld = folder / report.GRIDWORLD_FILE
+    files = report.render(
+        read_csv(folder / report.ROWS_FILE),
+        source=str(folder / report.ROWS_FILE),
+        gridworld=gridworld_paper.load(gridworld) if gridworld.is_file() else None,
+    )
+    on_disk = sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
+    assert on_disk == sorted(files)
+    for name, content in files.items():
+        assert (folder / name).read_bytes() == content, f"{folder.name}/{name} differs"

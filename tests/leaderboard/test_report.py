@@ -1,0 +1,143 @@
+"""The leaderboard directory and `harness leaderboard`: same rows, same bytes."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from harness.cli import main
+from harness.leaderboard import report
+from harness.leaderboard.rows import rows_csv
+from harness.sweep.store import ResultsStore
+
+EXPECTED_FILES = [
+    "README.md",
+    "boards/mountaincar--action-flip.md",
+    "boards/mountaincar--random.md",
+    "cells.csv",
+    "cost.csv",
+    "cost.md",
+    "detection.csv",
+    "detection.md",
+    "improvement.csv",
+    "improvement.md",
+    "leaderboard.json",
+    "plots/mountaincar--action-flip.png",
+    "plots/mountaincar--random.png",
+    "rows.csv",
+    "scores.csv",
+]
+
+
+def _tree(folder: Path) -> dict[str, bytes]:
+    return {
+        str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()
+    }
+
+
+@pytest.fixture
+def rows_file(suite_rows, tmp_path) -> Path:
+    path = tmp_path / "input" / "rows.csv"
+    path.parent.mkdir()
+    path.write_text(rows_csv(suite_rows))
+    return path
+
+
+def test_render_lists_every_file_and_is_deterministic(suite_rows) -> None:
+    files = report.render(suite_rows)
+    assert list(files) == EXPECTED_FILES
+    assert report.render(list(reversed(suite_rows))) == files
+
+
+def test_readme_states_commands_normalization_budgets_and_versions(suite_rows) -> None:
+    readme = report.render(suite_rows)["README.md"].decode()
+    assert readme.startswith("# Leaderboard: suite `test`\n")
+    assert "`harness bench --suite test`" in readme
+    assert "`harness leaderboard --rows rows.csv --out .`" in readme
+    assert "| mountaincar | -200.0 | -100.0 |" in readme
+    assert "(R - R_random) / (R_expert - R_random)" in readme
+    assert "- Environment-step budget of interactive learners: mountaincar 0" in readme
+    assert "| numpy | 1.26.4 |" in readme
+    assert "[plot](plots/mountaincar--random.png)" in readme
+    assert "[Detection of corrupted demonstrations](detection.md)" in readme
+
+
+def test_cli_writes_a_directory_that_regenerates_byte_for_byte(rows_file, tmp_path) -> None:
+    first, second = tmp_path / "first", tmp_path / "second"
+    assert main(["leaderboard", "--rows", str(rows_file), "--out", str(first)]) == 0
+    assert [name for name in _tree(first)] == EXPECTED_FILES
+    assert (first / "rows.csv").read_bytes() == rows_file.read_bytes()
+    assert main(["leaderboard", "--rows", str(first / "rows.csv"), "--out", str(second)]) == 0
+    assert _tree(second) == _tree(first)
+
+
+def test_store_and_its_csv_export_give_the_same_leaderboard(suite_rows, tmp_path) -> None:
+    store = tmp_path / "store.sqlite"
+    with ResultsStore.open(store, write=True) as writer:
+        for row in suite_rows:
+            writer.write(row)
+        writer.export_csv(tmp_path / "export.csv")
+    assert main(["leaderboard", "--store", str(store), "--out", str(tmp_path / "a")]) == 0
+    assert (
+        main(["leaderboard", "--rows", str(tmp_path / "export.csv"), "--out", str(tmp_path / "b")])
+        == 0
+    )
+    assert _tree(tmp_path / "a") == _tree(tmp_path / "b")
+
+
+def test_several_suites_need_a_choice(suite_rows, make_row, tmp_path, capsys) -> None:
+    path = tmp_path / "rows.csv"
+    path.write_text(rows_csv([*suite_rows, make_row(suite="other")]))
+    assert main(["leaderboard", "--rows", str(path), "--out", str(tmp_path / "x")]) == 2
+    assert re.search(
+        re.escape(f"{path} holds rows of several suites (other, test); choose one with --suite."),
+        capsys.readouterr().err,
+    )
+    assert (
+        main(["leaderboard", "--rows", str(path), "--suite", "test", "--out", str(tmp_path / "y")])
+        == 0
+    )
+    assert (
+        main(["leaderboard", "--rows", str(path), "--suite", "nope", "--out", str(tmp_path / "z")])
+        == 2
+    )
+    assert "has no rows of suite 'nope'; it has other, test." in capsys.readouterr().err
+
+
+def test_missing_rows_file_is_a_clear_error(tmp_path, capsys) -> None:
+    assert main(["leaderboard", "--rows", str(tmp_path / "none.csv"), "--out", str(tmp_path)]) == 2
+    assert f"No rows CSV at {tmp_path / 'none.csv'}." in capsys.readouterr().err
+
+
+def test_gridworld_results_in_the_output_directory_are_kept(rows_file, tmp_path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    document = {
+        "command": "python benchmarks/rment_gridworld.py",
+        "experiments": [
+            {
+                "name": "correct",
+                "demos": ["correct", "correct"],
+                "weights": [0.5, 0.5],
+                "accuracy": 1.0,
+            }
+        ],
+    }
+    (out / "gridworld_paper.json").write_text(json.dumps(document))
+    assert main(["leaderboard", "--rows", str(rows_file), "--out", str(out)]) == 0
+    assert (
+        "| Mixture of correct | 1 | correct | 0.50 | 0.50 | 100% | 100% |"
+        in (out / "gridworld_paper.md").read_text()
+    )
+    assert "[The paper grid-world table](gridworld_paper.md)" in (out / "README.md").read_text()
+
+
+def test_stale_board_files_are_removed(rows_file, tmp_path) -> None:
+    out = tmp_path / "out"
+    (out / "plots").mkdir(parents=True)
+    (out / "plots" / "old--board.png").write_bytes(b"old")
+    assert main(["leaderboard", "--rows", str(rows_file), "--out", str(out)]) == 0
+    assert not (out / "plots" / "old--board.png").exists()

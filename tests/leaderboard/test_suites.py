@@ -1,0 +1,54 @@
+"""The shipped benchmark suites: their grids are what the leaderboards promise."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import pytest
+
+from harness.sweep.spec import load_suite
+
+
+def _shares(jobs) -> list[float]:
+    return sorted({round(job.share, 4) for job in jobs})
+
+
+def test_quick_is_two_envs_four_learners_three_levels_two_seeds() -> None:
+    jobs = load_suite("quick").jobs()
+    assert len(jobs) == 80
+    assert Counter(j.env for j in jobs) == {"gridworld": 40, "mountaincar": 40}
+    assert set(Counter(j.learner for j in jobs).values()) == {20}
+    assert {j.corruption for j in jobs} == {"none", "action-flip", "random"}
+    # Shares 0 and 0.5 are measured, so every robustness score is defined.
+    assert _shares(jobs) == [0.0, 0.3333, 0.5]
+    assert {j.seed for j in jobs} == {0, 1}
+    budgets = {(j.env, j.learner): j.env_step_budget for j in jobs}
+    assert budgets[("mountaincar", "fem")] == 10_000
+
+
+def test_paper_is_the_papers_grid() -> None:
+    jobs = load_suite("paper").jobs()
+    assert len(jobs) == 1140
+    assert {j.env for j in jobs} == {"gridworld", "mountaincar", "acrobot"}
+    assert {j.learner for j in jobs} == {"rment", "bc", "fem", "gtal"}
+    assert {j.corruption for j in jobs} == {"none", "action-flip", "random", "structured-adversary"}
+    assert {j.n_clean for j in jobs} == {10}
+    assert sorted({j.n_corrupted for j in jobs}) == [0, 2, 4, 6, 8, 10, 15]
+    assert len({j.seed for j in jobs}) >= 5
+    assert {j.eval_episodes for j in jobs} == {50}
+
+
+@pytest.mark.parametrize("suite", ["quick", "paper"])
+def test_every_job_of_a_suite_is_distinct(suite) -> None:
+    jobs = load_suite(suite).jobs()
+    assert len({j.key for j in jobs}) == len(jobs)
+
+
+def test_full_extends_paper() -> None:
+    paper, full = load_suite("paper").jobs(), load_suite("full").jobs()
+    assert {j.env for j in full} >= {j.env for j in paper} | {"cartpole", "lunarlander"}
+    assert {j.corruption for j in full} >= {j.corruption for j in paper} | {
+        "random-label",
+        "step-noise",
+    }
+    assert {j.corruption for j in full if j.env == "simple-spread"} == {"none", "traitor"}

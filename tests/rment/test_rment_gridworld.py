@@ -1,0 +1,88 @@
+"""The paper's grid-world experiment (Appendix C, Table 1), with M = 2 as in the paper.
+
+The paper's table pairs the adversarial demonstration with two copies of
+correct path 1 and the random ones with two copies of correct path 2; the
+variants with two different correct paths are checked as well. Accuracy is
+the share of the 24 non-goal cells whose greedy action is optimal (the
+paper's 83 % and 92 % are 20/24 and 22/24). Cells no demonstration visits
+have tied logits, and the greedy policy then takes action 0 (up), which is
+optimal everywhere except in the top row.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harness import plugins
+from harness.envs import gridworld
+
+NON_GOAL = np.array([cell for cell in range(gridworld.N_STATES) if cell != gridworld.GOAL])
+
+
+def accuracy(policy) -> float:
+    actions, _ = policy.predict(NON_GOAL, deterministic=True)
+    return float(gridworld.optimal_actions()[NON_GOAL, actions].mean())
+
+
+def fit(demos, m="2"):
+    task = plugins.get_env("gridworld").task()
+    return plugins.make_learner("rment", {"M": m}).fit(demos, task, seed=0)
+
+
+@pytest.mark.parametrize(
+    ("case", "names", "weights", "expected_accuracy", "paper_accuracy"),
+    [
+        ("mixture of correct", ["correct_1", "correct_2"], [0.5, 0.5], 24 / 24, 1.00),
+        ("correct & adversarial", ["correct_1", "correct_1", "adversarial"], [0.5, 0.5, 0.0],
+         20 / 24, 0.83),
+        ("correct & random", ["correct_2", "correct_2", "random"], [0.5, 0.5, 0.0, 0.0, 0.0],
+         24 / 24, 0.92),
+        ("two paths & adversarial", ["correct_1", "correct_2", "adversarial"], [0.5, 0.5, 0.0],
+         24 / 24, None),
+        ("two paths & random", ["correct_1", "correct_2", "random"], [0.5, 0.5, 0.0, 0.0, 0.0],
+         24 / 24, None),
+    ],
+)
+def test_paper_table(
+    grid_paths, grid_random_walks, grid_report, case, names, weights, expected_accuracy, paper_accuracy
+) -> None:
+    demos = [grid_paths[n] for n in names if n != "random"]
+    if "random" in names:
+        demos += grid_random_walks(0)
+    result = fit(demos)
+    np.testing.assert_allclose(result.weights, weights, atol=1e-12)
+    assert result.diagnostics["M"] == 2.0
+    measured = accuracy(result.policy)
+    grid_report.append((case, result.weights, measured, paper_accuracy))
+    assert measured == pytest.approx(expected_accuracy)
+
+
+@pytest.mark.parametrize("seed", range(1, 11))
+def test_random_walks_get_weight_zero_whatever_their_seed(
+    grid_paths, grid_random_walks, seed
+) -> None:
+    demos = [grid_paths["correct_1"], grid_paths["correct_2"], *grid_random_walks(seed)]
+    np.testing.assert_allclose(fit(demos).weights, [0.5, 0.5, 0.0, 0.0, 0.0], atol=1e-12)
+
+
+def test_the_learned_policy_walks_the_optimal_eight_steps(grid_paths) -> None:
+    from harness.evaluation import evaluate
+
+    result = fit([grid_paths["correct_1"], grid_paths["correct_2"], grid_paths["adversarial"]])
+    evaluation = evaluate(result.policy, plugins.get_env("gridworld"), episodes=3, seed=0)
+    np.testing.assert_array_equal(evaluation.returns, [-8.0, -8.0, -8.0])
+
+
+def test_automatic_m_trusts_both_correct_paths(grid_paths) -> None:
+    result = fit([grid_paths["correct_1"], grid_paths["correct_2"]], m="auto")
+    np.testing.assert_allclose(result.weights, [0.5, 0.5])
+
+
+def test_automatic_m_fails_on_one_hot_features_as_documented(grid_paths) -> None:
+    # One-hot features memorize: in-sample the adversary beats chance at the
+    # cells it visits, so the automatic rule keeps it (see rment_plugin.auto_m).
+    demos = [grid_paths["correct_1"], grid_paths["correct_2"], grid_paths["adversarial"]]
+    result = fit(demos, m="auto")
+    np.testing.assert_allclose(result.weights, [1 / 3, 1 / 3, 1 / 3])
+    assert min(result.diagnostics["scores"]) > result.diagnostics["uniform_score"]

@@ -1,0 +1,50 @@
+from __future__ import annotations
+
+import io
+
+import pytest
+from rich.console import Console
+
+from harness.sweep.executors import LocalExecutor, RayExecutor
+from harness.sweep.row import TIMING_COLUMNS
+from harness.sweep.runner import run_sweep
+from harness.sweep.spec import spec_from_mapping
+from harness.sweep.store import read_rows
+
+ray = pytest.importorskip("ray")
+
+
+def numbers(rows):
+    return {r["job_key"]: {k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows}
+
+
+@pytest.fixture
+def local_ray():
+    """A Ray instance of two CPUs started by the test (workers inherit PYTHONPATH)."""
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    yield
+    ray.shutdown()
+
+
+def test_ray_rows_are_identical_to_local_rows(tmp_path, suite, local_ray):
+    learners = {
+        "fake": {"learner": "sweep-fake"},
+        "raises": {"learner": "sweep-fake", "mode": "raise"},
+        "hangs": {"learner": "sweep-fake", "mode": "hang"},
+    }
+    spec = spec_from_mapping(suite(learners=learners, seeds=[0, 1]))
+    console = Console(file=io.StringIO())
+    on_ray = run_sweep(
+        spec, tmp_path / "ray.sqlite", executor=RayExecutor(job_timeout=10), console=console
+    )
+    assert ray.is_initialized()  # the executor leaves a Ray instance it did not start running
+    local = run_sweep(
+        spec, tmp_path / "local.sqlite", executor=LocalExecutor(2, job_timeout=10), console=console
+    )
+    assert (on_ray.ok, on_ray.failed) == (local.ok, local.failed) == (4, 8)
+    ray_rows, local_rows = (
+        read_rows(tmp_path / name, decode=False) for name in ("ray.sqlite", "local.sqlite")
+    )
+    assert numbers(ray_rows) == numbers(local_rows)
+    hung = [r for r in ray_rows if r["label"] == "hangs"]
+    assert all("ran longer than its timeout of 10 s" in r["traceback"] for r in hung)
