@@ -13,7 +13,10 @@ corruption only says how it makes wrong demonstrations (:meth:`Corruption._corru
   whose ``corrupted`` labels are the ground truth, whose ``sources`` name the
   corruption, whose ``seed`` is the corruption's seed and whose ``info``
   appends a record of this corruption to ``info["corruptions"]`` and keeps
-  ``info["episode_seeds"]`` aligned with the trajectories.
+  ``info["episode_seeds"]`` aligned with the trajectories. The record holds
+  the corruption's ``name``, ``options``, ``count``, ``replace`` and ``seed``,
+  the ``indices`` it corrupted and, for a relabeling corruption, the share of
+  actions it changed in each (``changed_fraction``; ``None`` otherwise).
 * A corruption that relabels must change at least one action of every
   demonstration it labels as corrupted; :meth:`apply` checks it, so the labels
   are exact.

@@ -16,5 +16,6 @@ Each is registered in the entry-point group ``harness.corruptions`` (see
 
 The add and replace mechanics, input immutability and the labels live in
 :class:`harness.corruption.Corruption`; :mod:`~harness.corruptions.base` holds
-the two kinds (relabel expert states, roll out a wrong policy).
+the two kinds (relabel expert states, roll out a wrong policy) and
+:mod:`~harness.corruptions.policies` the wrong policies rolled out.
 """

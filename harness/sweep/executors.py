@@ -311,8 +311,9 @@ class RayExecutor(Executor):
         address: Address of a running cluster (``"auto"``, ``"ray://host:10001"``);
             ``None`` starts a local instance (or uses one this process started).
         workers: Jobs in flight at once; by default the cluster's CPU count.
-        job_timeout: See :class:`Executor`. The clock starts at submission, so
-            it includes any wait for a Ray worker.
+        job_timeout: See :class:`Executor`. The clock starts at submission;
+            the executor starts and warms up one Ray worker per slot first, so
+            it rarely includes a wait for a worker.
 
     """
 
@@ -325,7 +326,7 @@ class RayExecutor(Executor):
         super().__init__(job_timeout)
         import ray
 
-        from harness.sweep.job import run_job
+        from harness.sweep.job import run_job, warm_up
 
         self._ray = ray
         self._started_ray = False
@@ -343,6 +344,10 @@ class RayExecutor(Executor):
         # behind the sweep's back.
         self._remote = ray.remote(num_cpus=1, max_retries=0)(run_job)
         self.slots = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        # Ray reuses a worker process for later tasks: warming one per slot
+        # up front keeps the start-up imports out of the first jobs' timeouts.
+        warm = ray.remote(num_cpus=1, max_retries=0)(warm_up)
+        ray.get([warm.remote() for _ in range(self.slots)])
         self._flight: dict[Any, tuple[Job, float, str]] = {}
 
     @property

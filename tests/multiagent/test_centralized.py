@@ -1,9 +1,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from gymnasium.utils.env_checker import check_env
 
-from harness.demos import generate, rollouts
+from harness.demos import episode_seeds, generate, policy_seed, rollouts
 from harness.multiagent.centralized import (
     decode_actions,
     encode_actions,
@@ -24,6 +25,8 @@ def test_reversing_the_joint_action_reverses_every_agents_action() -> None:
     np.testing.assert_array_equal(decode_actions(124 - joint, 3, 5), 4 - decode_actions(joint, 3, 5))
 
 
+# MPE declares unbounded observations, which the checker flags.
+@pytest.mark.filterwarnings("ignore:.*infinity")
 def test_centralized_spec_shares_name_spaces_and_references_with_the_team(spread) -> None:
     view = spread.centralized
     obs_space, act_space = view.spaces
@@ -35,8 +38,6 @@ def test_centralized_spec_shares_name_spaces_and_references_with_the_team(spread
 
 def test_centralized_expert_rollouts_are_the_teams_joint_episodes(spread) -> None:
     # Same reset seeds and the same expert seed: the centralized view replays generate().
-    from harness.demos import episode_seeds, policy_seed
-
     team = spread.generate(2, seed=4, deterministic=True)
     view = spread.centralized
     joint = rollouts(

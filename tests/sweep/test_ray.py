@@ -30,21 +30,22 @@ def test_ray_rows_are_identical_to_local_rows(tmp_path, suite, local_ray):
     learners = {
         "fake": {"learner": "sweep-fake"},
         "raises": {"learner": "sweep-fake", "mode": "raise"},
-        "hangs": {"learner": "sweep-fake", "mode": "hang"},
+        "hangs": {"learner": "sweep-fake", "mode": "hang", "only_seed": 0},
     }
-    spec = spec_from_mapping(suite(learners=learners, seeds=[0, 1]))
+    spec = spec_from_mapping(suite(learners=learners, seeds=[0, 1], n_corrupted=[0]))
     console = Console(file=io.StringIO())
     on_ray = run_sweep(
-        spec, tmp_path / "ray.sqlite", executor=RayExecutor(job_timeout=10), console=console
+        spec, tmp_path / "ray.sqlite", executor=RayExecutor(job_timeout=5), console=console
     )
     assert ray.is_initialized()  # the executor leaves a Ray instance it did not start running
     local = run_sweep(
-        spec, tmp_path / "local.sqlite", executor=LocalExecutor(2, job_timeout=10), console=console
+        spec, tmp_path / "local.sqlite", executor=LocalExecutor(2, job_timeout=5), console=console
     )
-    assert (on_ray.ok, on_ray.failed) == (local.ok, local.failed) == (4, 8)
+    assert (on_ray.ok, on_ray.failed) == (local.ok, local.failed) == (3, 3)
     ray_rows, local_rows = (
         read_rows(tmp_path / name, decode=False) for name in ("ray.sqlite", "local.sqlite")
     )
     assert numbers(ray_rows) == numbers(local_rows)
-    hung = [r for r in ray_rows if r["label"] == "hangs"]
-    assert all("ran longer than its timeout of 10 s" in r["traceback"] for r in hung)
+    failed = {(r["label"], r["seed"]): r["traceback"] for r in ray_rows if r["status"] == "failed"}
+    assert set(failed) == {("raises", 0), ("raises", 1), ("hangs", 0)}
+    assert "ran longer than its timeout of 5 s; its worker was killed." in failed[("hangs", 0)]

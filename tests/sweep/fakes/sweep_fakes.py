@@ -27,11 +27,13 @@ class FakeOptions:
             ``die`` kills its own process with SIGKILL.
         sleep: Seconds to sleep before fitting (a slow job).
         env_steps: Environment steps to report.
+        only_seed: Apply ``mode`` only to the job of this seed (fit normally otherwise).
     """
 
     mode: Literal["ok", "raise", "hang", "die"] = "ok"
     sleep: float = 0.0
     env_steps: int = 0
+    only_seed: int | None = None
 
 
 class TablePolicy:
@@ -51,6 +53,8 @@ class FakeLearner(Learner):
 
     def _fit(self, demos, task, *, seed):
         mode = self.options.mode
+        if self.options.only_seed not in (None, seed):
+            mode = "ok"
         if mode == "raise":
             raise RuntimeError("fake learner failed on purpose")
         if mode == "hang":
