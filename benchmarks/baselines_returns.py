@@ -82,35 +82,54 @@ def job_key(job: dict[str, Any]) -> str:
 
 
 def run_job(job: dict[str, Any]) -> dict[str, Any]:
+    """Fit and evaluate one job; returns raw returns (normalized later, see normalize_rows)."""
     spec = plugins.get_env(job["env"])
-    reference = spec.reference
     demos = generate(spec, job["demos"], seed=job["seed"])
     learner = plugins.make_learner(job["learner"], job["options"])
     task = spec.task(env_step_budget=job["env_steps"] if job["learner"] in INTERACTIVE else 0)
     result = learner.fit(demos.trajectories, task, seed=job["seed"])
     evaluation = evaluate(result.policy, spec, episodes=job["episodes"], seed=job["seed"])
     curve = result.diagnostics.get("curve", {"env_steps": [], "mean_return": []})
-    normalized_curve = [None if r is None else reference.normalize(r) for r in curve["mean_return"]]
-    reached = [
-        s
-        for s, n in zip(curve["env_steps"], normalized_curve, strict=True)
-        if n is not None and n >= job["threshold"]
-    ]
     return {
         "key": job_key(job),
         **job,
         "resolved_options": options_as_dict(learner.options),
         "inner_loop": result.diagnostics.get("inner_loop"),
         "mean_return": evaluation.mean,
-        "normalized_return": evaluation.normalized,
+        "episode_returns": evaluation.returns.tolist(),
         "env_steps_used": result.env_steps,
         "fit_seconds": result.fit_seconds,
-        "steps_to_threshold": reached[0] if reached else None,
         "curve_env_steps": curve["env_steps"],
         "curve_return": curve["mean_return"],
-        "curve_normalized": normalized_curve,
         "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
     }
+
+
+def normalize_rows(rows: list[dict[str, Any]], threshold: float) -> list[dict[str, Any]]:
+    """Add normalized returns, curves and the steps to ``threshold`` with today's references."""
+    out = []
+    for row in rows:
+        reference = plugins.get_env(row["env"]).reference
+        if reference is None:
+            raise SystemExit(
+                f"Environment '{row['env']}' has no reference returns yet (references.json); "
+                "the raw results are kept in results.jsonl: rerun once they exist."
+            )
+        curve = [None if r is None else reference.normalize(r) for r in row["curve_return"]]
+        reached = [
+            s
+            for s, n in zip(row["curve_env_steps"], curve, strict=True)
+            if n is not None and n >= threshold
+        ]
+        out.append(
+            {
+                **row,
+                "normalized_return": reference.normalize(row["mean_return"]),
+                "curve_normalized": curve,
+                "steps_to_threshold": reached[0] if reached else None,
+            }
+        )
+    return out
 
 
 def load_done(path: Path) -> dict[str, dict[str, Any]]:
@@ -139,7 +158,9 @@ def summarize(rows: list[dict[str, Any]], out: Path, threshold: float) -> list[d
                     "return_mean": round(float(np.mean([r["mean_return"] for r in group])), 2),
                     "target": TARGETS.get(learner, ""),
                     "env_steps": int(np.mean([r["env_steps_used"] for r in group])),
-                    f"reached_{threshold}": f"{len(reached)}/{len(group)}",
+                    f"reached_{threshold}": (
+                        f"{len(reached)}/{len(group)}" if learner in INTERACTIVE else ""
+                    ),
                     "median_steps_to_threshold": int(np.median(reached)) if reached else "",
                     "fit_seconds_mean": round(float(np.mean([r["fit_seconds"] for r in group])), 1),
                 }
@@ -176,17 +197,22 @@ def plot(rows: list[dict[str, Any]], out: Path, threshold: float) -> None:
                 level = np.mean([r["normalized_return"] for r in group])
                 ax.axhline(level, color=color, ls=":", label=f"{learner} (greedy, 0 steps)")
                 continue
-            for i, r in enumerate(group):
-                steps = np.array(r["curve_env_steps"], dtype=float)
-                norm = np.array([np.nan if v is None else v for v in r["curve_normalized"]])
+            curves = [
+                np.array([np.nan if v is None else v for v in r["curve_normalized"]]) for r in group
+            ]
+            for i, (r, norm) in enumerate(zip(group, curves, strict=True)):
                 ax.plot(
-                    steps,
+                    r["curve_env_steps"],
                     norm,
                     color=color,
-                    alpha=0.8 if len(group) == 1 else 0.35,
+                    alpha=0.8 if len(group) == 1 else 0.3,
                     lw=1,
                     label=f"{learner} (training episodes, {len(group)} seeds)" if i == 0 else None,
                 )
+            same_grid = all(r["curve_env_steps"] == group[0]["curve_env_steps"] for r in group)
+            if len(group) > 1 and same_grid:
+                mean = np.nanmean(np.stack(curves), axis=0)
+                ax.plot(group[0]["curve_env_steps"], mean, color=color, lw=2, label="mean")
             finals = [r["normalized_return"] for r in group]
             ax.scatter(
                 [group[0]["env_steps_used"]] * len(finals),
@@ -210,9 +236,6 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     options = learner_options(args.opt)
-    for env in args.envs:
-        if plugins.get_env(env).reference is None:
-            raise SystemExit(f"Environment '{env}' has no reference returns in references.json.")
     jobs = [
         {
             "env": env,
@@ -221,7 +244,6 @@ def main(argv: list[str] | None = None) -> int:
             "demos": args.demos,
             "episodes": args.episodes,
             "env_steps": args.env_steps if learner in INTERACTIVE else 0,
-            "threshold": args.threshold,
             "options": options.get(learner, {}),
         }
         for env in args.envs
@@ -239,12 +261,11 @@ def main(argv: list[str] | None = None) -> int:
             done[row["key"]] = row
             print(
                 f"{row['env']:12s} {row['learner']:5s} seed {row['seed']}: "
-                f"normalized {row['normalized_return']:.3f} (return {row['mean_return']:.1f}), "
-                f"{row['env_steps_used']} steps, first >= {args.threshold} at "
-                f"{row['steps_to_threshold']}, {row['fit_seconds']:.0f} s",
+                f"return {row['mean_return']:.1f}, {row['env_steps_used']} steps, "
+                f"{row['fit_seconds']:.0f} s",
                 flush=True,
             )
-    rows = [done[job_key(job)] for job in jobs]
+    rows = normalize_rows([done[job_key(job)] for job in jobs], args.threshold)
     summary = summarize(rows, args.out, args.threshold)
     plot(rows, args.out, args.threshold)
     print(f"\nCommand: python benchmarks/baselines_returns.py {' '.join(argv or [])}".rstrip())

@@ -63,9 +63,10 @@ class Cell:
     Attributes:
         learner: Learner label.
         level: The corruption level.
-        n: Runs with a normalized return (the N of the IQM).
+        n: Successful runs (the N of the IQM and of the raw mean).
         failed: Runs that failed.
-        normalized: IQM normalized return over seeds with its 95% interval.
+        normalized: IQM normalized return over seeds with its 95% interval
+            (undefined when the rows carry no normalized return).
         mean_return: Mean over runs of the raw mean episode return.
         seeds: Seeds of the successful runs.
 
@@ -285,7 +286,7 @@ def _cell(board_key: tuple, label: str, level: Level, runs: Sequence[Run], reps:
     return Cell(
         learner=label,
         level=level,
-        n=len(values),
+        n=len(ok),
         failed=len(runs) - len(ok),
         normalized=normalized,
         mean_return=_mean(r.mean_return for r in ok),
@@ -332,7 +333,7 @@ def _board(
     scores: dict[str, Interval] = {}
     for label in labels:
         curve = [cells[(label, lv)] for lv in levels if (label, lv) in cells]
-        curve = [cell for cell in curve if cell.n]
+        curve = [cell for cell in curve if not math.isnan(cell.normalized.value)]
         strata = [_normalized(by_cell[(label, c.level)]) for c in curve]
         scores[label] = (
             stats.robustness_score(
@@ -356,7 +357,12 @@ def _board(
     for x in (lb for lb in labels if learner_of[lb] == reference_learner):
         for y in (lb for lb in labels if learner_of[lb] != reference_learner):
             shared = [lv for lv in levels if cells.get((x, lv)) and cells.get((y, lv))]
-            shared = [lv for lv in shared if cells[(x, lv)].n and cells[(y, lv)].n]
+            shared = [
+                lv
+                for lv in shared
+                if not math.isnan(cells[(x, lv)].normalized.value)
+                and not math.isnan(cells[(y, lv)].normalized.value)
+            ]
             if not shared:
                 continue
             probability = stats.probability_of_improvement(

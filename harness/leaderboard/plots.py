@@ -50,6 +50,7 @@ def board_figure(board: Board, colors: dict[str, tuple[float, float, float, floa
     axes.axhline(1.0, color="0.35", linestyle="--", linewidth=1.0)
     axes.axhline(0.0, color="0.35", linestyle=":", linewidth=1.0)
     lows, highs = [0.0], [1.0]
+    drawn = False
     for label in board.learners:
         cells = [board.cells.get((label, level)) for level in board.levels]
         points = [
@@ -68,6 +69,7 @@ def board_figure(board: Board, colors: dict[str, tuple[float, float, float, floa
         axes.fill_between(x, low, high, color=color, alpha=0.18, linewidth=0)
         lows.append(min(low))
         highs.append(max(high))
+        drawn = True
     right = max(shares, default=0.0)
     if right > SHARE_RANGE[1]:
         # Mark where the robustness score stops integrating.
@@ -85,7 +87,7 @@ def board_figure(board: Board, colors: dict[str, tuple[float, float, float, floa
     axes.set_title(board_title(board))
     axes.grid(True, color="0.92", linewidth=0.8)
     axes.set_axisbelow(True)
-    if board.learners:
+    if drawn:
         axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     return figure
 

@@ -96,11 +96,14 @@ def _setup_markdown(leaderboard: Leaderboard) -> str:
     levels = sorted({(v.n_clean, v.n_corrupted) for b in leaderboard.boards for v in b.levels})
     n_clean = sorted({c for c, _ in levels})
     n_corrupted = sorted({k for _, k in levels})
+    known = {r.env: r for r in leaderboard.references}
     references = tables.markdown_table(
         ["env", "R_random (0)", "R_expert (1)"],
         [
-            [r.env, tables.fmt_return(r.random), tables.fmt_return(r.expert)]
-            for r in leaderboard.references
+            [env, tables.fmt_return(known[env].random), tables.fmt_return(known[env].expert)]
+            if env in known
+            else [env, tables.MISSING, f"{tables.MISSING} (the rows carry raw returns only)"]
+            for env in sorted({b.env for b in leaderboard.boards})
         ],
     )
     learners = tables.markdown_table(

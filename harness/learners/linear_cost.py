@@ -71,6 +71,11 @@ class LinearCostFeatures:
 class RunningShift:
     """Shifts rewards by their running maximum or minimum, by how the task ends.
 
+    Ho et al. label a whole sampled batch at once, so their bound already
+    covers that batch; here rewards are labelled step by step as the
+    vectorized environments produce them, so the bound may still grow during
+    a batch. Either way every shifted reward has the required sign.
+
     Args:
         episode_end: ``"success"`` keeps every reward <= 0 (subtract the
             running maximum), ``"failure"`` keeps every reward >= 0 (subtract

@@ -171,6 +171,8 @@ def _relabel_fresh(
     corruption: Corruption, demos: Demonstrations, team: MultiAgentEnvSpec, count: int, *, seed: int
 ) -> Demonstrations:
     """Add mode of a relabeling corruption: relabel fresh expert joint episodes, append them."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}.")
     if demos.env != team.name:
         raise ValueError(
             f"The demonstrations are of environment '{demos.env}', "

@@ -137,6 +137,9 @@ class TeamLayout:
                 f"Demonstrations of '{demos.env}' have no team layout in info['{TEAM_KEY}']; "
                 "multi-agent datasets come from MultiAgentEnvSpec.generate."
             )
+        missing = [key for key in ("agents", "episode", "agent") if key not in raw]
+        if missing:
+            raise ValueError(f"info['{TEAM_KEY}'] of '{demos.env}' lacks {missing}.")
         layout = cls(tuple(raw["agents"]), tuple(raw["episode"]), tuple(raw["agent"]))
         for field in ("episode", "agent"):
             if len(getattr(layout, field)) != len(demos):

@@ -15,14 +15,15 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Literal
 
 import gymnasium as gym
 import numpy as np
 
+from harness.demos import episode_seeds, policy_seed
 from harness.envs.spec import EnvSpec, resolve
 
-if TYPE_CHECKING:  # these import torch through imitation; keep `import harness` light.
+if TYPE_CHECKING:  # annotations only: these modules import torch, or this one.
     from pettingzoo import ParallelEnv
 
     from harness.corruption import Corruption
@@ -176,7 +177,6 @@ class MultiAgentEnvSpec(EnvSpec):
             The per-agent dataset, with the team layout in ``info["team"]``.
 
         """
-        from harness.demos import episode_seeds, policy_seed
         from harness.multiagent.rollout import rollout_joint
         from harness.multiagent.sharing import to_demonstrations
 
@@ -225,13 +225,3 @@ class MultiAgentEnvSpec(EnvSpec):
 
         return corrupt_jointly(corruption, demos, self, count, seed=seed, replace=replace)
 
-
-def require_multiagent(spec: Any, owner: str) -> MultiAgentEnvSpec:
-    """Return ``spec`` if it is multi-agent, else raise an error naming ``owner``."""
-    if not isinstance(spec, MultiAgentEnvSpec):
-        name = getattr(spec, "name", spec)
-        raise TypeError(
-            f"{owner} needs a multi-agent environment (kind 'pettingzoo'); "
-            f"'{name}' is of kind '{getattr(spec, 'kind', '?')}'."
-        )
-    return spec

@@ -2,6 +2,7 @@
 
 * :mod:`harness.sweep.spec`: suites (TOML files or flags) to a list of jobs.
 * :mod:`harness.sweep.job`: runs one job and returns its result row.
+* :mod:`harness.sweep.row`: the columns of a result row.
 * :mod:`harness.sweep.store`: the SQLite results store.
 * :mod:`harness.sweep.executors`: a local process pool and Ray.
 * :mod:`harness.sweep.runner`: drives a sweep with progress, timeouts and resume.

@@ -63,11 +63,16 @@ class Executor(abc.ABC):
 
     """
 
-    #: How many jobs run at once; the runner keeps this many submitted.
+    #: How many jobs run at once.
     slots: int
 
     def __init__(self, job_timeout: float | None = None) -> None:
         self.job_timeout = job_timeout
+
+    @property
+    def capacity(self) -> int:
+        """How many jobs the runner keeps submitted (running plus queued)."""
+        return self.slots
 
     @abc.abstractmethod
     def submit(self, job: Job) -> None:
@@ -207,6 +212,11 @@ class LocalExecutor(Executor):
         return worker
 
     @property
+    def capacity(self) -> int:
+        """Twice the workers: a freed worker gets its next job before the driver writes rows."""
+        return 2 * self.slots
+
+    @property
     def running(self) -> int:
         """Jobs running now."""
         return sum(w.job is not None for w in self._workers)
@@ -217,10 +227,17 @@ class LocalExecutor(Executor):
         self._dispatch()
 
     def _dispatch(self) -> None:
-        for worker in self._workers:
+        for worker in list(self._workers):
             if worker.ready and worker.job is None and self._queue:
                 job = self._queue.popleft()
-                worker.connection.send(job)
+                try:
+                    worker.connection.send(job)
+                except OSError:
+                    # The worker died while idle, so the job never started:
+                    # it waits for another worker.
+                    self._queue.appendleft(job)
+                    self._retire(worker, kill=True)
+                    continue
                 worker.job, worker.started, worker.started_at = job, time.monotonic(), now()
         # Workers still starting take queued jobs once they report ready.
         starting = sum(not w.ready for w in self._workers)

@@ -216,7 +216,7 @@ def run_sweep(
             with _Interrupts() as interrupts, executor, bar:
                 task = bar.add_task(spec.name, total=len(todo), ok=0, failed=0, running=0)
                 while (todo or in_flight) and not interrupts.requested:
-                    while todo and in_flight < executor.slots:
+                    while todo and in_flight < executor.capacity:
                         executor.submit(todo.popleft())
                         in_flight += 1
                     for row in executor.wait(POLL_SECONDS):

@@ -22,7 +22,9 @@ def test_joint_actions_are_base_m_numbers_with_agent_0_least_significant() -> No
 
 def test_reversing_the_joint_action_reverses_every_agents_action() -> None:
     joint = np.arange(125)
-    np.testing.assert_array_equal(decode_actions(124 - joint, 3, 5), 4 - decode_actions(joint, 3, 5))
+    np.testing.assert_array_equal(
+        decode_actions(124 - joint, 3, 5), 4 - decode_actions(joint, 3, 5)
+    )
 
 
 # MPE declares unbounded observations, which the checker flags.
@@ -40,9 +42,7 @@ def test_centralized_expert_rollouts_are_the_teams_joint_episodes(spread) -> Non
     # Same reset seeds and the same expert seed: the centralized view replays generate().
     team = spread.generate(2, seed=4, deterministic=True)
     view = spread.centralized
-    joint = rollouts(
-        view, view.load_expert(policy_seed(4)), 2, seed=4, deterministic=True
-    )
+    joint = rollouts(view, view.load_expert(policy_seed(4)), 2, seed=4, deterministic=True)
     for episode, trajectory in zip(joint_episodes(team), joint, strict=True):
         rebuilt, marked = split_joint_trajectory(trajectory, spread.agents, 5)
         np.testing.assert_array_equal(rebuilt.observations, episode.observations)

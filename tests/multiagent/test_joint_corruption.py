@@ -79,7 +79,9 @@ def test_random_joint_demonstrations_are_real_episodes(spread, clean) -> None:
     for t in range(len(episode)):
         for k, agent in enumerate(spread.agents):
             np.testing.assert_array_equal(observations[agent], episode.observations[k, t])
-        observations, *_ = env.step({a: int(episode.actions[k, t]) for k, a in enumerate(spread.agents)})
+        observations, *_ = env.step(
+            {a: int(episode.actions[k, t]) for k, a in enumerate(spread.agents)}
+        )
     env.close()
 
 

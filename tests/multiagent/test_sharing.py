@@ -80,7 +80,9 @@ def test_generated_pairs_replay_in_the_parallel_environment(spread, clean) -> No
 def test_identity_blocks_name_the_agent_of_each_trajectory(clean) -> None:
     layout = TeamLayout.of(clean)
     for i, trajectory in enumerate(clean.trajectories):
-        np.testing.assert_array_equal(trajectory.obs[:, -3:], np.tile(np.eye(3)[layout.agent[i]], (26, 1)))
+        np.testing.assert_array_equal(
+            trajectory.obs[:, -3:], np.tile(np.eye(3)[layout.agent[i]], (26, 1))
+        )
 
 
 def _with_team(demos: Demonstrations, team: dict) -> Demonstrations:
@@ -92,22 +94,39 @@ def test_layout_errors_name_the_problem() -> None:
     agents = ["a", "b", "c"]
     with pytest.raises(ValueError, match=re.escape("have no team layout in info['team']")):
         TeamLayout.of(Demonstrations(demos.trajectories, demos.corrupted, "toy"))
-    with pytest.raises(ValueError, match=re.escape("info['team']['agent'] has 2 entries, but there are 3")):
+    with pytest.raises(ValueError, match=re.escape("info['team'] of 'toy' lacks ['agent']")):
+        TeamLayout.of(_with_team(demos, {"agents": agents, "episode": [0, 0, 0]}))
+    with pytest.raises(
+        ValueError, match=re.escape("info['team']['agent'] has 2 entries, but there are 3")
+    ):
         TeamLayout.of(_with_team(demos, {"agents": agents, "episode": [0, 0, 0], "agent": [0, 1]}))
-    with pytest.raises(ValueError, match=re.escape("trajectories 0 and 2 are both agent 0 of joint episode 0")):
-        TeamLayout.of(_with_team(demos, {"agents": agents, "episode": [0, 0, 0], "agent": [0, 1, 0]}))
+    with pytest.raises(
+        ValueError, match=re.escape("trajectories 0 and 2 are both agent 0 of joint episode 0")
+    ):
+        TeamLayout.of(
+            _with_team(demos, {"agents": agents, "episode": [0, 0, 0], "agent": [0, 1, 0]})
+        )
     with pytest.raises(ValueError, match=re.escape("joint episode 0 lacks agents [2]")):
-        TeamLayout.of(_with_team(demos, {"agents": agents, "episode": [0, 1, 0], "agent": [0, 0, 1]}))
+        TeamLayout.of(
+            _with_team(demos, {"agents": agents, "episode": [0, 1, 0], "agent": [0, 0, 1]})
+        )
 
 
 def test_joint_episodes_rejects_a_trajectory_of_the_wrong_agent() -> None:
     demos = to_demonstrations([_episode()], env="toy", seed=0)
-    swapped = _with_team(demos, {"agents": ["a", "b", "c"], "episode": [0, 0, 0], "agent": [1, 0, 2]})
-    with pytest.raises(ValueError, match=re.escape("Trajectory 1 is agent 0 of joint episode 0, but its observations")):
+    swapped = _with_team(
+        demos, {"agents": ["a", "b", "c"], "episode": [0, 0, 0], "agent": [1, 0, 2]}
+    )
+    with pytest.raises(
+        ValueError,
+        match=re.escape("Trajectory 1 is agent 0 of joint episode 0, but its observations"),
+    ):
         joint_episodes(swapped)
 
 
 def test_joint_episode_checks_its_shapes() -> None:
     good = _episode()
-    with pytest.raises(ValueError, match=re.escape("observations have shape (3, 2, 2), expected (3, 3, obs_dim)")):
+    with pytest.raises(
+        ValueError, match=re.escape("observations have shape (3, 2, 2), expected (3, 3, obs_dim)")
+    ):
         JointEpisode(good.agents, good.observations[:, :2], good.actions, good.rewards)

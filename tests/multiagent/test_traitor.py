@@ -12,7 +12,9 @@ from harness.options import OptionError
 
 
 @pytest.mark.parametrize("replace", [False, True])
-def test_traitor_labels_exactly_one_agent_per_corrupted_demonstration(spread, clean, replace) -> None:
+def test_traitor_labels_exactly_one_agent_per_corrupted_demonstration(
+    spread, clean, replace
+) -> None:
     result = plugins.make_corruption("traitor").apply(clean, spread, 3, seed=0, replace=replace)
     record = result.info["corruptions"][-1]
     groups = TeamLayout.of(result).groups()
@@ -75,13 +77,19 @@ def test_traitor_is_deterministic(spread, clean) -> None:
 def test_traitor_needs_a_multi_agent_environment() -> None:
     grid = plugins.get_env("gridworld")
     demos = generate(grid, 2, seed=0)
-    message = "Corruption 'traitor' needs a multi-agent environment (kind 'pettingzoo'); 'gridworld' is of kind 'gymnasium'."
+    message = (
+        "Corruption 'traitor' needs a multi-agent environment (kind 'pettingzoo'); "
+        "'gridworld' is of kind 'gymnasium'."
+    )
     with pytest.raises(TypeError, match=re.escape(message)):
         plugins.make_corruption("traitor").apply(demos, grid, 1, seed=0)
 
 
 def test_traitor_agent_must_exist(spread, clean) -> None:
-    with pytest.raises(OptionError, match=re.escape("traitor option 'agent' is 3, but 'simple-spread' has agents 0..2.")):
+    with pytest.raises(
+        OptionError,
+        match=re.escape("traitor option 'agent' is 3, but 'simple-spread' has agents 0..2."),
+    ):
         plugins.make_corruption("traitor", {"agent": "3"}).apply(clean, spread, 1, seed=0)
     with pytest.raises(OptionError, match=re.escape("must be a non-negative index, got -1")):
         plugins.make_corruption("traitor", {"agent": "-1"})

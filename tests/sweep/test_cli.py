@@ -162,6 +162,10 @@ def test_flags_dry_run_and_export(tmp_path, capsys):
     ]
     assert main(["run", *flags, "--dry-run"]) == 0
     assert capsys.readouterr().out == f"0 of 4 jobs to run into {store}.\n"
+    assert main(["results", "summary", "--store", str(store)]) == 0
+    summary = capsys.readouterr().out
+    assert "4 jobs" in summary
+    assert re.search(r"│ cli\s+│ gridworld\s+│ sweep-fake\s+│\s+4 │\s+0 │", summary)
 
 
 def test_export_of_a_missing_store_fails(tmp_path, capsys):

@@ -31,6 +31,7 @@ def test_ray_rows_are_identical_to_local_rows(tmp_path, suite, local_ray):
         "fake": {"learner": "sweep-fake"},
         "raises": {"learner": "sweep-fake", "mode": "raise"},
         "hangs": {"learner": "sweep-fake", "mode": "hang", "only_seed": 0},
+        "dies": {"learner": "sweep-fake", "mode": "die", "only_seed": 1},
     }
     spec = spec_from_mapping(suite(learners=learners, seeds=[0, 1], n_corrupted=[0]))
     console = Console(file=io.StringIO())
@@ -41,11 +42,16 @@ def test_ray_rows_are_identical_to_local_rows(tmp_path, suite, local_ray):
     local = run_sweep(
         spec, tmp_path / "local.sqlite", executor=LocalExecutor(2, job_timeout=5), console=console
     )
-    assert (on_ray.ok, on_ray.failed) == (local.ok, local.failed) == (3, 3)
+    assert (on_ray.ok, on_ray.failed) == (local.ok, local.failed) == (4, 4)
     ray_rows, local_rows = (
         read_rows(tmp_path / name, decode=False) for name in ("ray.sqlite", "local.sqlite")
     )
-    assert numbers(ray_rows) == numbers(local_rows)
     failed = {(r["label"], r["seed"]): r["traceback"] for r in ray_rows if r["status"] == "failed"}
-    assert set(failed) == {("raises", 0), ("raises", 1), ("hangs", 0)}
+    assert set(failed) == {("raises", 0), ("raises", 1), ("hangs", 0), ("dies", 1)}
     assert "ran longer than its timeout of 5 s; its worker was killed." in failed[("hangs", 0)]
+    assert failed[("dies", 1)].startswith("WorkerDiedError: Ray lost job")
+    # Ray words a lost worker its own way; everything else is identical.
+    for row in ray_rows + local_rows:
+        if row["traceback"] and row["traceback"].startswith("WorkerDiedError"):
+            row["traceback"] = "WorkerDiedError"
+    assert numbers(ray_rows) == numbers(local_rows)

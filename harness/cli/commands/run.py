@@ -16,8 +16,8 @@ _EPILOG = """\
 examples:
   harness run --suite quick
   harness run --suite my-suite.toml --store results/mine.sqlite --workers 2
-  harness run --envs gridworld --learners bc,fem --corruptions action-flip \\
-      --levels 0,2,4 --seeds 0-4 --opt fem.iterations=20
+  harness run --envs gridworld --learners rment,bc --corruptions action-flip \\
+      --levels 0,2,4 --seeds 0-4 --opt rment.M=auto
   harness run --suite paper --executor ray --ray-address auto --job-timeout 1800
 
 Running the same command again skips the jobs already in the store.

@@ -45,6 +45,9 @@ from rment_plugin.likelihood import InnerFit, WeightedMaxEnt, demo_scores
 
 #: BLAS threads while searching (see :meth:`Search.run`).
 BLAS_THREADS = 1
+#: L-BFGS tolerance and iteration budget of the fits that only seed the alternation.
+SEED_TOL = 1e-6
+SEED_MAX_ITER = 100
 
 
 @dataclass(frozen=True)
@@ -234,6 +237,18 @@ class Search:
             self._unconverged += int(not cached.converged)
         return cached
 
+    def seed_fit(self, weights: np.ndarray, start: np.ndarray | None) -> InnerFit:
+        """A loose fit whose only use is to rank the demonstrations for a first ``w``-step.
+
+        Seeds need no precision, and a single demonstration's fit with a
+        small L2 converges slowly (it nearly separates), so seeds get a
+        looser tolerance and a short iteration budget and stay out of the cache.
+        """
+        problem = WeightedMaxEnt(self.data, weights / weights.sum(), self.settings.l2)
+        fit = problem.solve(start, tol=SEED_TOL, max_iter=SEED_MAX_ITER)
+        self._iterations += fit.iterations
+        return fit
+
     def run(self) -> Solution:
         """Enumerate when the vertices are few enough, otherwise alternate from every start.
 
@@ -276,7 +291,7 @@ class Search:
         starts = self._starts()
         pooled_params = None
         for start in starts:
-            fit = self.fit(start, pooled_params)
+            fit = self.seed_fit(start, pooled_params)
             pooled_params = fit.params if pooled_params is None else pooled_params
             candidate = self._alternate(fit)
             if best is None or candidate[0] < best[0] - 1e-12:

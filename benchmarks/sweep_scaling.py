@@ -1,0 +1,135 @@
+"""Sweep throughput with 1 and 2 local workers, and the harness's own overhead per job.
+
+Runs the same RM-ENT sweep (grid world and MountainCar, two corruptions at
+three levels) with 1 and then 2 worker processes and prints:
+
+* the speed-up of 2 workers over 1, over the whole run (``wall``, which
+  includes starting the worker pool once) and over the span from the first
+  job's start to the last job's end (``span``);
+* the harness overhead per job: the time the sweep spends on anything but the
+  jobs' own stages (demonstrations, corruption, fit, evaluation), i.e.
+  ``(span * workers - sum of stage times) / jobs``, as milliseconds and as a
+  share of the mean job time; the pool's one-off start-up is printed apart.
+
+The two runs must give identical rows (apart from clock readings); the script
+checks it. Targets: speed-up >= 1.8, overhead < 5 %.
+
+Usage::
+
+    nice -n 10 python benchmarks/sweep_scaling.py [--seeds 4] [--envs gridworld,mountaincar]
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import io
+import os
+import tempfile
+import time
+from pathlib import Path
+
+from rich.console import Console
+
+from harness.sweep.executors import LocalExecutor
+from harness.sweep.row import TIMING_COLUMNS
+from harness.sweep.runner import run_sweep
+from harness.sweep.spec import spec_from_mapping
+from harness.sweep.store import read_rows
+
+STAGES = ("demos", "corruption", "fit", "evaluate")
+
+
+def parse_args() -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--envs", default="gridworld,mountaincar")
+    parser.add_argument("--seeds", type=int, default=4)
+    parser.add_argument("--eval-episodes", type=int, default=20)
+    return parser.parse_args()
+
+
+def when(stamp: str) -> float:
+    return datetime.datetime.fromisoformat(stamp).timestamp()
+
+
+def measure(spec, workers: int, folder: Path) -> dict:
+    store = folder / f"workers-{workers}.sqlite"
+    start = time.time()
+    summary = run_sweep(
+        spec,
+        store,
+        executor=LocalExecutor(workers),
+        console=Console(file=io.StringIO()),
+        progress=False,
+    )
+    wall = time.time() - start
+    assert summary.failed == 0, [f.error for f in summary.failures]
+    rows = read_rows(store)
+    first = min(when(r["started_at"]) for r in rows)
+    span = max(when(r["finished_at"]) for r in rows) - first
+    work = sum(sum(r["timings"].get(s, 0.0) for s in STAGES) for r in rows)
+    overhead = (span * workers - work) / len(rows)
+    return {
+        "workers": workers,
+        "jobs": len(rows),
+        "wall": wall,
+        "span": span,
+        "startup": first - start,
+        "mean_job": work / len(rows),
+        "overhead": overhead,
+        "rows": {
+            r["job_key"]: {k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows
+        },
+    }
+
+
+def main() -> None:
+    args = parse_args()
+    spec = spec_from_mapping(
+        {
+            "name": "sweep-scaling",
+            "envs": args.envs.split(","),
+            "corruptions": ["action-flip", "random"],
+            "n_clean": 10,
+            "n_corrupted": [0, 2, 4],
+            "seeds": list(range(args.seeds)),
+            "eval_episodes": args.eval_episodes,
+            "learners": ["rment"],
+        },
+        source="benchmark",
+    )
+    print(f"load average before: {os.getloadavg()[0]:.2f} (2 cores expected idle)")
+    with tempfile.TemporaryDirectory() as folder:
+        one, two = (measure(spec, w, Path(folder)) for w in (1, 2))
+    print(f"{one['jobs']} RM-ENT jobs ({args.envs}), mean job {one['mean_job'] * 1000:.0f} ms")
+    for m in (one, two):
+        print(
+            f"workers={m['workers']}: wall {m['wall']:.2f} s, span {m['span']:.2f} s, "
+            f"pool start-up {m['startup']:.2f} s, overhead/job {m['overhead'] * 1000:.1f} ms "
+            f"({100 * m['overhead'] / m['mean_job']:.2f} % of the mean job)"
+        )
+    print(
+        f"speed-up 2 vs 1 workers: wall {one['wall'] / two['wall']:.2f}x, "
+        f"span {one['span'] / two['span']:.2f}x (target >= 1.8x)"
+    )
+    print(
+        f"harness overhead per job (1 worker): {100 * one['overhead'] / one['mean_job']:.2f} % "
+        f"(target < 5 %)"
+    )
+    same = one["rows"] == two["rows"]
+    print(f"rows identical with 1 and 2 workers: {same}")
+    if not same:
+        for key, row in one["rows"].items():
+            other = two["rows"][key]
+            columns = [c for c in row if row[c] != other[c]]
+            if columns:
+                print(
+                    f"  {key} {row['env']} {row['corruption']} {row['n_corrupted']} "
+                    f"seed {row['seed']}: "
+                    + "; ".join(f"{c}: {row[c]!r:.200} vs {other[c]!r:.200}" for c in columns)
+                )
+        raise SystemExit("rows differ between 1 and 2 workers")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,12 @@
+"""Leaderboards: tables, plots and a README per suite, made from result rows by pure functions.
+
+* :mod:`harness.leaderboard.rows`: reading rows from a results store or its CSV export.
+* :mod:`harness.leaderboard.stats`: IQM, stratified-bootstrap intervals, the
+  robustness score and the probability of improvement (rliable's methods).
+* :mod:`harness.leaderboard.aggregate`: rows to boards (environment x corruption),
+  cells, scores, detection, cost.
+* :mod:`harness.leaderboard.tables`: Markdown, CSV and JSON text.
+* :mod:`harness.leaderboard.plots`: return-vs-corruption PNGs.
+* :mod:`harness.leaderboard.gridworld_paper`: the RM-ENT paper's grid-world table.
+* :mod:`harness.leaderboard.report`: a suite's leaderboard directory.
+"""
