@@ -224,4 +224,3 @@ class MultiAgentEnvSpec(EnvSpec):
         from harness.multiagent.joint_corruption import corrupt_jointly
 
         return corrupt_jointly(corruption, demos, self, count, seed=seed, replace=replace)
-

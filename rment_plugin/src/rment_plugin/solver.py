@@ -64,8 +64,8 @@ class SearchSettings:
         exact_limit: Enumerate every vertex when there are at most this many.
     """
 
-    l2: float = 1e-3
-    tol: float = 1e-10
+    l2: float = 1e-5
+    tol: float = 1e-8
     max_iter: int = 1000
     max_rounds: int = 50
     restarts: int = 10
