@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -268,7 +269,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = normalize_rows([done[job_key(job)] for job in jobs], args.threshold)
     summary = summarize(rows, args.out, args.threshold)
     plot(rows, args.out, args.threshold)
-    print(f"\nCommand: python benchmarks/baselines_returns.py {' '.join(argv or [])}".rstrip())
+    command = " ".join(sys.argv[1:] if argv is None else argv)
+    print(f"\nCommand: python benchmarks/baselines_returns.py {command}".rstrip())
     print(
         "Normalized return = (R - R_random) / (R_expert - R_random), greedy, "
         f"{args.episodes} episodes, {args.demos} clean demonstrations."

@@ -84,7 +84,10 @@ def run_cell(env: str, corruption: str, k: int, seed: int, episodes: int, clean)
         "mean_return": evaluation.mean,
         "normalized_return": evaluation.normalized,
         "fit_seconds": result.fit_seconds,
-        "kept_group": "clean" if not (kept & bad).any() else "corrupted" if not (kept & ~bad).any()
+        "kept_group": "clean"
+        if not (kept & bad).any()
+        else "corrupted"
+        if not (kept & ~bad).any()
         else "mixed",
     }
 
@@ -154,10 +157,17 @@ def main(argv: list[str] | None = None) -> int:
                         print(f"{env} {corruption} k={k} seed={seed}: {verdict(row)}", flush=True)
             if "action-flip" in args.corruptions:
                 for seed in range(args.flip_seeds):
-                    known = [r for r in grid if (r["env"], r["corruption"], r["k"], r["seed"])
-                             == (env, "action-flip", N_CLEAN, seed)]
-                    flips.append(known[0] if known else run_cell(
-                        env, "action-flip", N_CLEAN, seed, args.episodes, clean[seed]))
+                    known = [
+                        r
+                        for r in grid
+                        if (r["env"], r["corruption"], r["k"], r["seed"])
+                        == (env, "action-flip", N_CLEAN, seed)
+                    ]
+                    flips.append(
+                        known[0]
+                        if known
+                        else run_cell(env, "action-flip", N_CLEAN, seed, args.episodes, clean[seed])
+                    )
     print_grid(grid, command.strip(), args.episodes)
     if flips:
         print_flip_study(flips)

@@ -6,6 +6,9 @@ three levels) with 1 and then 2 worker processes and prints:
 * the speed-up of 2 workers over 1, over the whole run (``wall``, which
   includes starting the worker pool once) and over the span from the first
   job's start to the last job's end (``span``);
+* the share of a core each worker got (CPU seconds / wall seconds): below 1
+  the machine was busy with other work, which caps the speed-up whatever the
+  harness does;
 * the harness overhead per job: the time the sweep spends on anything but the
   jobs' own stages (demonstrations, corruption, fit, evaluation), i.e.
   ``(span * workers - sum of stage times) / jobs``, as milliseconds and as a
@@ -24,9 +27,11 @@ from __future__ import annotations
 import argparse
 import datetime
 import io
+import multiprocessing
 import os
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from rich.console import Console
@@ -52,7 +57,8 @@ def when(stamp: str) -> float:
     return datetime.datetime.fromisoformat(stamp).timestamp()
 
 
-def measure(spec, workers: int, folder: Path) -> dict:
+def measure(suite: dict, workers: int, folder: Path) -> dict:
+    spec = spec_from_mapping(suite, source="benchmark")
     store = folder / f"workers-{workers}.sqlite"
     start = time.time()
     summary = run_sweep(
@@ -69,6 +75,7 @@ def measure(spec, workers: int, folder: Path) -> dict:
     span = max(when(r["finished_at"]) for r in rows) - first
     work = sum(sum(r["timings"].get(s, 0.0) for s in STAGES) for r in rows)
     overhead = (span * workers - work) / len(rows)
+    cpu = sum(r["timings"]["cpu"] for r in rows)
     return {
         "workers": workers,
         "jobs": len(rows),
@@ -77,6 +84,9 @@ def measure(spec, workers: int, folder: Path) -> dict:
         "startup": first - start,
         "mean_job": work / len(rows),
         "overhead": overhead,
+        # Share of a core each worker got while running jobs: < 1 when other
+        # processes compete for the cores, which caps any speed-up.
+        "core_share": cpu / (span * workers),
         "rows": {
             r["job_key"]: {k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows
         },
@@ -85,28 +95,31 @@ def measure(spec, workers: int, folder: Path) -> dict:
 
 def main() -> None:
     args = parse_args()
-    spec = spec_from_mapping(
-        {
-            "name": "sweep-scaling",
-            "envs": args.envs.split(","),
-            "corruptions": ["action-flip", "random"],
-            "n_clean": 10,
-            "n_corrupted": [0, 2, 4],
-            "seeds": list(range(args.seeds)),
-            "eval_episodes": args.eval_episodes,
-            "learners": ["rment"],
-        },
-        source="benchmark",
-    )
+    suite = {
+        "name": "sweep-scaling",
+        "envs": args.envs.split(","),
+        "corruptions": ["action-flip", "random"],
+        "n_clean": 10,
+        "n_corrupted": [0, 2, 4],
+        "seeds": list(range(args.seeds)),
+        "eval_episodes": args.eval_episodes,
+        "learners": ["rment"],
+    }
     print(f"load average before: {os.getloadavg()[0]:.2f} (2 cores expected idle)")
     with tempfile.TemporaryDirectory() as folder:
-        one, two = (measure(spec, w, Path(folder)) for w in (1, 2))
+        # Each run in a fresh interpreter, so each starts its own worker pool.
+        results = []
+        for workers in (1, 2):
+            with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+                results.append(pool.submit(measure, suite, workers, Path(folder)).result())
+        one, two = results
     print(f"{one['jobs']} RM-ENT jobs ({args.envs}), mean job {one['mean_job'] * 1000:.0f} ms")
     for m in (one, two):
         print(
             f"workers={m['workers']}: wall {m['wall']:.2f} s, span {m['span']:.2f} s, "
             f"pool start-up {m['startup']:.2f} s, overhead/job {m['overhead'] * 1000:.1f} ms "
-            f"({100 * m['overhead'] / m['mean_job']:.2f} % of the mean job)"
+            f"({100 * m['overhead'] / m['mean_job']:.2f} % of the mean job), "
+            f"core share per worker {m['core_share']:.2f}"
         )
     print(
         f"speed-up 2 vs 1 workers: wall {one['wall'] / two['wall']:.2f}x, "

@@ -8,9 +8,10 @@ files ship as package data in ``harness/envs/experts/``:
 
 * ``<env>.zip``: the agent, as ``model.save`` wrote it;
 * ``<env>.json``: the record of the run: the recipe as used, library
-  versions, training wall time, and the observation-normalization statistics
-  when the recipe normalizes observations (``VecNormalize``; the agent only
-  ever sees normalized observations, so the expert applies them itself).
+  versions, training wall time, the greedy and sampled 100-episode returns
+  measured right after training, and the observation-normalization
+  statistics when the recipe normalizes observations (``VecNormalize``; the
+  agent only ever sees normalized observations, so the expert applies them).
 
 Users and CI load these files and never retrain. ``harness expert train ENV``
 retrains one and overwrites its files; ``harness expert check`` holds each

@@ -53,14 +53,17 @@ def run_job(job: Job) -> dict[str, Any]:
     The same job gives the same numbers in any process: every random choice
     is derived from ``job.seed``.
     """
-    started_at, begin = now(), time.perf_counter()
+    started_at, begin, cpu = now(), time.perf_counter(), time.process_time()
     timings: dict[str, float] = {}
     try:
         row = _execute(job, timings)
     except Exception:
         _timed(timings, "job", begin)
+        timings["cpu"] = time.process_time() - cpu
         return failed_row(job, traceback.format_exc(), started_at=started_at, timings=timings)
     _timed(timings, "job", begin)
+    # CPU seconds of the worker process: far below "job" means it waited for a core.
+    timings["cpu"] = time.process_time() - cpu
     row.update(started_at=started_at, finished_at=now(), timings=to_json(timings))
     return row
 

@@ -3,9 +3,9 @@
 A row is a flat dict with one entry per column of :data:`COLUMNS`; the columns
 in :data:`JSON_COLUMNS` hold JSON text, so a row goes into SQLite and into a
 CSV file unchanged. The first columns are the project's shared row format;
-``label``, ``eval_episodes``, ``env_step_budget`` and ``timings`` (seconds spent
-making demonstrations, corrupting, fitting, evaluating, and the whole job)
-follow it.
+``label``, ``eval_episodes``, ``env_step_budget`` and ``timings`` (wall seconds
+spent making demonstrations, corrupting, fitting, evaluating, and the whole
+job, and the job's CPU seconds) follow it.
 """
 
 from __future__ import annotations

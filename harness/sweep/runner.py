@@ -211,6 +211,13 @@ def run_sweep(
             executor = make_executor(
                 executor, workers=workers, job_timeout=timeout, ray_address=ray_address
             )
+        console.print(
+            f"Running {len(todo)} jobs of suite '{spec.name}' into {store.path} on "
+            f"{type(executor).__name__} ({executor.slots} at a time"
+            + (f", {timeout:g} s timeout per job)." if timeout is not None else ")."),
+            highlight=False,
+            soft_wrap=True,
+        )
         bar = _progress(console, progress)
         try:
             with _Interrupts() as interrupts, executor, bar:

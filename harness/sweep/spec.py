@@ -213,7 +213,8 @@ class SweepSpec:
         """Return the spec with top-level keys replaced, e.g. ``override(seeds=[0])``.
 
         A replaced grid key also replaces that key in every ``env_settings``
-        table, so a flag wins everywhere. A value of ``None`` leaves a key as is.
+        table, so a flag wins everywhere; replacing ``envs`` drops the settings
+        of the environments left out. A value of ``None`` leaves a key as is.
         """
         raw = json.loads(json.dumps(self.raw))
         changes = {k: v for k, v in changes.items() if v is not None}
@@ -221,6 +222,12 @@ class SweepSpec:
             raw[key] = value
             for settings in raw.get("env_settings", {}).values():
                 settings.pop(key, None)
+        if "envs" in changes and "env_settings" in raw:
+            raw["env_settings"] = {
+                env: settings
+                for env, settings in raw["env_settings"].items()
+                if env in changes["envs"]
+            }
         return spec_from_mapping(raw, source=self.source)
 
     def with_options(self, learner_options: Mapping[str, Mapping[str, Any]]) -> SweepSpec:

@@ -1,4 +1,4 @@
-"""Shared builders of the RM-ENT tests: small random instances and the paper's grid demonstrations."""
+"""Builders shared by the RM-ENT tests: small random instances, the paper's grid demonstrations."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pytest
 from imitation.data.types import TrajectoryWithRew
+from rment_plugin.data import StackedDemos
 
 from harness.envs import gridworld
-from rment_plugin.data import StackedDemos
 
 UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
 

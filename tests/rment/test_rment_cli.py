@@ -24,8 +24,19 @@ def grid_dir(tmp_path_factory, grid_paths):
 
 
 def test_json_report_has_weights_detection_and_return(grid_dir, capsys) -> None:
-    argv = ["fit", "rment", "--env", "gridworld", "--demos", str(grid_dir), "--opt", "M=2",
-            "--eval-episodes", "2", "--json"]
+    argv = [
+        "fit",
+        "rment",
+        "--env",
+        "gridworld",
+        "--demos",
+        str(grid_dir),
+        "--opt",
+        "M=2",
+        "--eval-episodes",
+        "2",
+        "--json",
+    ]
     assert main(argv) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["weights"] == [0.5, 0.5, 0.0]
@@ -38,8 +49,18 @@ def test_json_report_has_weights_detection_and_return(grid_dir, capsys) -> None:
 
 
 def test_table_report(grid_dir, capsys) -> None:
-    argv = ["fit", "rment", "--env", "gridworld", "--demos", str(grid_dir), "--opt", "M=2",
-            "--eval-episodes", "0"]
+    argv = [
+        "fit",
+        "rment",
+        "--env",
+        "gridworld",
+        "--demos",
+        str(grid_dir),
+        "--opt",
+        "M=2",
+        "--eval-episodes",
+        "0",
+    ]
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert "adversarial" in out and "0.0000" in out
@@ -48,8 +69,21 @@ def test_table_report(grid_dir, capsys) -> None:
 
 
 def test_any_learner_fits_and_unweighted_ones_report_no_detection(grid_dir, capsys) -> None:
-    argv = ["fit", "bc", "--env", "gridworld", "--demos", str(grid_dir), "--opt", "n_batches=5",
-            "--opt", "check_every=5", "--eval-episodes", "1", "--json"]
+    argv = [
+        "fit",
+        "bc",
+        "--env",
+        "gridworld",
+        "--demos",
+        str(grid_dir),
+        "--opt",
+        "n_batches=5",
+        "--opt",
+        "check_every=5",
+        "--eval-episodes",
+        "1",
+        "--json",
+    ]
     assert main(argv) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["weights"] is None and report["auroc"] is None
@@ -60,8 +94,10 @@ def test_any_learner_fits_and_unweighted_ones_report_no_detection(grid_dir, caps
     ("extra", "message"),
     [
         (["--opt", "M=9"], "harness fit: error: RM-ENT option M=9 exceeds the 3 demonstrations"),
-        (["--opt", "restart=2"], "harness fit: error: learner RMENT has no option 'restart'. Did "
-         "you mean 'restarts'?"),
+        (
+            ["--opt", "restart=2"],
+            "harness fit: error: learner RMENT has no option 'restart'. Did you mean 'restarts'?",
+        ),
         (["--opt", "M"], "harness fit: error: Option 'M' is not of the form KEY=VALUE."),
     ],
 )

@@ -34,18 +34,45 @@ def fit(demos, m="2"):
     ("case", "names", "weights", "expected_accuracy", "paper_accuracy"),
     [
         ("mixture of correct", ["correct_1", "correct_2"], [0.5, 0.5], 24 / 24, 1.00),
-        ("correct & adversarial", ["correct_1", "correct_1", "adversarial"], [0.5, 0.5, 0.0],
-         20 / 24, 0.83),
-        ("correct & random", ["correct_2", "correct_2", "random"], [0.5, 0.5, 0.0, 0.0, 0.0],
-         24 / 24, 0.92),
-        ("two paths & adversarial", ["correct_1", "correct_2", "adversarial"], [0.5, 0.5, 0.0],
-         24 / 24, None),
-        ("two paths & random", ["correct_1", "correct_2", "random"], [0.5, 0.5, 0.0, 0.0, 0.0],
-         24 / 24, None),
+        (
+            "correct & adversarial",
+            ["correct_1", "correct_1", "adversarial"],
+            [0.5, 0.5, 0.0],
+            20 / 24,
+            0.83,
+        ),
+        (
+            "correct & random",
+            ["correct_2", "correct_2", "random"],
+            [0.5, 0.5, 0.0, 0.0, 0.0],
+            24 / 24,
+            0.92,
+        ),
+        (
+            "two paths & adversarial",
+            ["correct_1", "correct_2", "adversarial"],
+            [0.5, 0.5, 0.0],
+            24 / 24,
+            None,
+        ),
+        (
+            "two paths & random",
+            ["correct_1", "correct_2", "random"],
+            [0.5, 0.5, 0.0, 0.0, 0.0],
+            24 / 24,
+            None,
+        ),
     ],
 )
 def test_paper_table(
-    grid_paths, grid_random_walks, grid_report, case, names, weights, expected_accuracy, paper_accuracy
+    grid_paths,
+    grid_random_walks,
+    grid_report,
+    case,
+    names,
+    weights,
+    expected_accuracy,
+    paper_accuracy,
 ) -> None:
     demos = [grid_paths[n] for n in names if n != "random"]
     if "random" in names:

@@ -8,11 +8,11 @@ import re
 import gymnasium as gym
 import numpy as np
 import pytest
+from rment_plugin.learner import RMENT, RMENTOptions
+from rment_plugin.policy import LogLinearPolicy
 
 from harness import plugins
 from harness.options import OptionError
-from rment_plugin.learner import RMENT, RMENTOptions
-from rment_plugin.policy import LogLinearPolicy
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +31,9 @@ def test_registered_through_its_own_distribution() -> None:
     assert RMENT.description().startswith("RM-ENT: robust max-ent behavior cloning")
 
 
-@pytest.mark.parametrize(("text", "value"), [("3", 3), ("0.5", 0.5), ("auto", "auto"), ("1.0", 1.0)])
+@pytest.mark.parametrize(
+    ("text", "value"), [("3", 3), ("0.5", 0.5), ("auto", "auto"), ("1.0", 1.0)]
+)
 def test_m_option_parses_counts_fractions_and_auto(text, value) -> None:
     m = plugins.make_learner("rment", {"M": text}).options.M
     assert m == value and type(m) is type(value)
@@ -40,10 +42,16 @@ def test_m_option_parses_counts_fractions_and_auto(text, value) -> None:
 @pytest.mark.parametrize(
     ("value", "message"),
     [
-        ("most", "RM-ENT option 'M' must be a count (an integer >= 1), a fraction in (0, 1] or "
-         "'auto'; got 'most'."),
-        ("0", "RM-ENT option 'M' must be a count (an integer >= 1), a fraction in (0, 1] or "
-         "'auto'; got 0."),
+        (
+            "most",
+            "RM-ENT option 'M' must be a count (an integer >= 1), a fraction in (0, 1] or "
+            "'auto'; got 'most'.",
+        ),
+        (
+            "0",
+            "RM-ENT option 'M' must be a count (an integer >= 1), a fraction in (0, 1] or "
+            "'auto'; got 0.",
+        ),
         ("2.5", "got 2.5. A count must be given as an integer."),
         ("-0.5", "got -0.5. A count must be given as an integer."),
     ],
@@ -54,14 +62,18 @@ def test_bad_m_is_rejected_with_what_is_allowed(value, message) -> None:
 
 
 def test_other_bad_options_are_rejected() -> None:
-    with pytest.raises(OptionError, match=re.escape("RM-ENT option 'l2' must be positive, got 0.0.")):
+    with pytest.raises(
+        OptionError, match=re.escape("RM-ENT option 'l2' must be positive, got 0.0.")
+    ):
         RMENTOptions(l2=0.0)
     with pytest.raises(OptionError, match=re.escape("Did you mean 'restarts'?")):
         plugins.make_learner("rment", {"restart": "3"})
 
 
 def test_count_above_the_number_of_demonstrations_fails_at_fit(grid_task, grid_demos) -> None:
-    with pytest.raises(ValueError, match=re.escape("RM-ENT option M=6 exceeds the 5 demonstrations")):
+    with pytest.raises(
+        ValueError, match=re.escape("RM-ENT option M=6 exceeds the 5 demonstrations")
+    ):
         RMENT({"M": "6"}).fit(grid_demos, grid_task, seed=0)
 
 
@@ -111,8 +123,10 @@ def test_policy_is_greedy_when_deterministic_and_samples_otherwise(grid_paths) -
 
 def test_continuous_actions_and_missing_features_are_refused(grid_task, grid_demos) -> None:
     box = dataclasses.replace(grid_task, action_space=gym.spaces.Box(-1, 1, (1,)))
-    with pytest.raises(ValueError, match=re.escape("RM-ENT needs a discrete action space; task "
-                                                   "'gridworld' has Box(")):
+    with pytest.raises(
+        ValueError,
+        match=re.escape("RM-ENT needs a discrete action space; task 'gridworld' has Box("),
+    ):
         RMENT().fit(grid_demos, box, seed=0)
     bare = dataclasses.replace(grid_task, features=None)
     with pytest.raises(ValueError, match=re.escape("Task 'gridworld' has no default feature map")):

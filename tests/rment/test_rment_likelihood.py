@@ -7,12 +7,12 @@ import re
 import numpy as np
 import pytest
 from imitation.data.types import TrajectoryWithRew
+from rment_plugin.data import stack_demos
+from rment_plugin.likelihood import WeightedMaxEnt, demo_scores
 from scipy.optimize import approx_fprime
 from scipy.special import logsumexp
 
 from harness.features import OneHotFeatures
-from rment_plugin.data import stack_demos
-from rment_plugin.likelihood import WeightedMaxEnt, demo_scores
 
 
 def test_demo_scores_are_average_log_likelihoods(make_instance) -> None:
@@ -61,7 +61,10 @@ def test_solve_reaches_a_stationary_point(make_instance) -> None:
 
 def _traj(obs, acts) -> TrajectoryWithRew:
     return TrajectoryWithRew(
-        obs=np.asarray(obs), acts=np.asarray(acts), infos=None, terminal=True,
+        obs=np.asarray(obs),
+        acts=np.asarray(acts),
+        infos=None,
+        terminal=True,
         rews=np.zeros(len(acts)),
     )
 
@@ -69,10 +72,16 @@ def _traj(obs, acts) -> TrajectoryWithRew:
 @pytest.mark.parametrize(
     ("bad", "message"),
     [
-        (_traj([0, 1, 2], [1, 4]), "Demonstration 1: field 'acts' holds actions 1..4; the action "
-         "space has 4 actions (0..3)."),
-        (_traj([0, 1, 2], [[1, 0], [1, 0]]), "Demonstration 1: field 'acts' has shape (2, 2); "
-         "RM-ENT needs one discrete action per step, shape (T,)."),
+        (
+            _traj([0, 1, 2], [1, 4]),
+            "Demonstration 1: field 'acts' holds actions 1..4; the action "
+            "space has 4 actions (0..3).",
+        ),
+        (
+            _traj([0, 1, 2], [[1, 0], [1, 0]]),
+            "Demonstration 1: field 'acts' has shape (2, 2); "
+            "RM-ENT needs one discrete action per step, shape (T,).",
+        ),
         (_traj([0, 1, 2], [0.5, 1.0]), "Demonstration 1: field 'acts' holds non-integer actions."),
     ],
 )

@@ -8,7 +8,6 @@ import re
 
 import numpy as np
 import pytest
-
 from rment_plugin.auto_m import BeatsUniform, solve_auto
 from rment_plugin.likelihood import WeightedMaxEnt
 from rment_plugin.solver import SearchSettings, TopM, solve_top_m
@@ -110,5 +109,7 @@ def test_same_seed_same_solution(make_instance) -> None:
 
 def test_m_outside_the_demonstrations_is_rejected(make_instance) -> None:
     data = make_instance(np.random.default_rng(0), 3)
-    with pytest.raises(ValueError, match=re.escape("M must lie in (0, 3] for 3 demonstrations, got 4")):
+    with pytest.raises(
+        ValueError, match=re.escape("M must lie in (0, 3] for 3 demonstrations, got 4")
+    ):
         solve_top_m(data, 4, SearchSettings())

@@ -48,7 +48,14 @@ def test_a_job_row_holds_metrics_detection_and_versions():
     assert versions["sweep-fakes"] == "1.0" and versions["harness"] == row["harness_version"]
     assert {"numpy", "torch", "gymnasium", "imitation", "python"} <= set(versions)
     assert json.loads(row["diagnostics"])["states_seen"] > 0
-    assert set(json.loads(row["timings"])) == {"demos", "corruption", "fit", "evaluate", "job"}
+    assert set(json.loads(row["timings"])) == {
+        "demos",
+        "corruption",
+        "fit",
+        "evaluate",
+        "job",
+        "cpu",
+    }
 
 
 def test_the_same_job_gives_the_same_numbers():
@@ -77,7 +84,7 @@ def test_a_learner_that_raises_gives_a_failed_row_with_its_traceback():
         "fake",
         "1.0",
     )
-    assert set(json.loads(row["timings"])) == {"demos", "corruption", "job"}
+    assert set(json.loads(row["timings"])) == {"demos", "corruption", "job", "cpu"}
 
 
 def test_a_learner_over_its_step_budget_fails():

@@ -119,6 +119,18 @@ def test_override_replaces_a_key_everywhere(suite):
     spec = spec_from_mapping(suite(env_settings={"gridworld": {"seeds": [5, 6]}}))
     assert {j.seed for j in spec.jobs()} == {5, 6}
     assert {j.seed for j in spec.override(seeds=[9], eval_episodes=None).jobs()} == {9}
+    shipped = load_suite("example").override(envs=["cartpole"], seeds=[0])
+    assert {(j.env, j.seed) for j in shipped.jobs()} == {("cartpole", 0)}
+
+
+def test_overriding_envs_drops_the_settings_of_the_others(suite):
+    spec = spec_from_mapping(
+        suite(envs=["gridworld", "cartpole"], env_settings={"cartpole": {"seeds": [4]}})
+    )
+    assert {(j.env, j.seed) for j in spec.override(envs=["gridworld"]).jobs()} == {
+        ("gridworld", 0),
+        ("gridworld", 1),
+    }
 
 
 def test_level_zero_only_needs_no_corruption(suite):

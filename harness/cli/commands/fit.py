@@ -70,6 +70,7 @@ def fit_and_evaluate(args: argparse.Namespace) -> dict[str, Any]:
         ValueError: An unknown option, a malformed dataset or a dataset of another
             environment (the message names the file, trajectory and field).
         harness.registry.RegistryError: An unknown or broken learner or environment.
+
     """
     from harness import demos as demos_io
     from harness import plugins

@@ -80,6 +80,7 @@ class BeatsUniform:
     Attributes:
         baseline: ``log |A|``, minus the uniform policy's score.
         l2: The inner problem's L2 strength (each trusted demonstration pays its share).
+
     """
 
     baseline: float
@@ -129,6 +130,7 @@ def solve_auto(data: StackedDemos, settings: SearchSettings, *, seed: int = 0) -
 
     Returns:
         The solution; its weights are 0 or 1 and ``Solution.mass`` is the chosen ``M``.
+
     """
     step = BeatsUniform(baseline=math.log(data.n_actions), l2=settings.l2)
     return Search(data, step, settings, seed).run()

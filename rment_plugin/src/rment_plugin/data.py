@@ -31,6 +31,7 @@ class StackedDemos:
         demo: Index of the demonstration each transition comes from, ``(N,)`` int64.
         lengths: Transitions per demonstration, ``(D,)`` int64, all positive.
         n_actions: Number of discrete actions.
+
     """
 
     features: np.ndarray
@@ -85,6 +86,7 @@ def stack_demos(
         ValueError: A trajectory has actions of another shape, non-integer
             actions or actions outside ``[0, n_actions)``; the message names
             the trajectory and the field.
+
     """
     actions, lengths = [], []
     for i, traj in enumerate(demos):

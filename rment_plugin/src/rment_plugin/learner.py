@@ -59,6 +59,7 @@ class RMENTOptions:
         max_rounds: Most alternation rounds per start.
         features: State feature map ``phi`` (unfitted); ``None`` uses the
             task's default. Settable from Python, not from ``--opt``.
+
     """
 
     M: int | float | str = "auto"
@@ -95,6 +96,7 @@ class RMENTOptions:
 
         Raises:
             ValueError: A count larger than the number of demonstrations.
+
         """
         if self.M == "auto":
             return None

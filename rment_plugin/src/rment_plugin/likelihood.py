@@ -61,6 +61,7 @@ class InnerFit:
         value: The objective at ``params``, L2 term included.
         iterations: L-BFGS iterations taken.
         converged: Whether L-BFGS met its tolerance within the iteration limit.
+
     """
 
     params: np.ndarray
@@ -80,6 +81,7 @@ class WeightedMaxEnt:
         data: The stacked demonstrations.
         demo_weights: ``u_d >= 0`` per demonstration, shape ``(D,)``.
         l2: Strength of the L2 penalty ``(l2 / 2) ||Λ||²``.
+
     """
 
     def __init__(self, data: StackedDemos, demo_weights: np.ndarray, l2: float) -> None:
@@ -93,18 +95,23 @@ class WeightedMaxEnt:
             self._actions = data.actions[rows]
             self._weights = weights[rows]
         self._shape = (data.n_features, data.n_actions)
-        self._rows = np.arange(len(self._actions))
+        # Positions of the taken actions in the raveled (n, A) logits.
+        self._taken = np.arange(len(self._actions)) * data.n_actions + self._actions
         self.l2 = float(l2)
 
     def value_and_grad(self, flat: np.ndarray) -> tuple[float, np.ndarray]:
         """Return the objective and its exact gradient at the flattened ``Λ``."""
         params = flat.reshape(self._shape)
-        log_pi = log_policy(self._features, params)
-        value = -float(self._weights @ log_pi[self._rows, self._actions])
-        value += 0.5 * self.l2 * float(flat @ flat)
-        residual = np.exp(log_pi)
-        residual[self._rows, self._actions] -= 1.0
-        grad = self._features.T @ (residual * self._weights[:, None]) + self.l2 * params
+        logits = self._features @ params
+        logits -= logits.max(axis=1, keepdims=True)
+        probs = np.exp(logits)
+        norm = probs.sum(axis=1)
+        log_likelihood = logits.ravel()[self._taken] - np.log(norm)
+        value = -float(self._weights @ log_likelihood) + 0.5 * self.l2 * float(flat @ flat)
+        # Residual P − Y, weighted per transition, reusing the probabilities' buffer.
+        probs *= (self._weights / norm)[:, None]
+        probs.ravel()[self._taken] -= self._weights
+        grad = self._features.T @ probs + self.l2 * params
         return value, grad.ravel()
 
     def solve(self, start: np.ndarray | None, *, tol: float, max_iter: int) -> InnerFit:
@@ -114,6 +121,7 @@ class WeightedMaxEnt:
             start: Warm start ``Λ`` of shape ``(K, A)``, or ``None``.
             tol: Tolerance on both the relative decrease and the gradient.
             max_iter: Most L-BFGS iterations.
+
         """
         x0 = np.zeros(self._shape) if start is None else np.asarray(start, dtype=np.float64)
         result = minimize(

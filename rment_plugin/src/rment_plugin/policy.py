@@ -21,6 +21,7 @@ class LogLinearPolicy:
         features: The fitted state feature map ``phi``.
         params: ``Λ``, shape ``(n_features, n_actions)``.
         seed: Seed of the generator that samples actions when not greedy.
+
     """
 
     def __init__(self, features: FeatureMap, params: np.ndarray, seed: int) -> None:
@@ -55,6 +56,7 @@ class LogLinearPolicy:
             state: Unused (the policy is not recurrent); returned unchanged.
             episode_start: Unused.
             deterministic: Greedy when true, sampled otherwise.
+
         """
         logits = self.features.transform(observation) @ self.params
         if deterministic:

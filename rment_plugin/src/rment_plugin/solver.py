@@ -42,7 +42,6 @@ from threadpoolctl import threadpool_limits
 from rment_plugin.data import StackedDemos
 from rment_plugin.likelihood import InnerFit, WeightedMaxEnt, demo_scores
 
-
 #: BLAS threads while searching (see :meth:`Search.run`).
 BLAS_THREADS = 1
 #: L-BFGS tolerance and iteration budget of the fits that only seed the alternation.
@@ -62,6 +61,7 @@ class SearchSettings:
         restarts: Most single-demonstration starts (all demonstrations when
             there are no more than this; otherwise a seeded random sample).
         exact_limit: Enumerate every vertex when there are at most this many.
+
     """
 
     l2: float = 1e-5
@@ -106,6 +106,7 @@ class TopM:
 
     Attributes:
         m: The trusted mass ``M``, ``0 < M <= D``; need not be an integer.
+
     """
 
     m: float
@@ -121,7 +122,7 @@ class TopM:
         return weights
 
     def objective(self, weights: np.ndarray, fit: InnerFit) -> float:
-        """The inner value is the paper's objective (weights enter as ``w_d / M``)."""
+        """Return the inner value: it is the paper's objective (weights enter as ``w_d / M``)."""
         return fit.value
 
     def pooled(self, n_demos: int) -> np.ndarray:
@@ -186,6 +187,7 @@ class Solution:
         inner_fits: Distinct weight vectors whose inner problem was solved.
         iterations: L-BFGS iterations over all inner fits.
         unconverged: Inner fits that stopped before meeting the tolerance.
+
     """
 
     weights: np.ndarray
@@ -213,6 +215,7 @@ class Search:
         step: The ``w``-block.
         settings: Numerical settings.
         seed: Seed of the choice of single-demonstration starts.
+
     """
 
     def __init__(
@@ -227,10 +230,11 @@ class Search:
 
     def fit(self, weights: np.ndarray, start: np.ndarray | None) -> InnerFit:
         """Solve (or recall) the inner problem of ``weights``, normalized to ``w / Σ w``."""
-        key = np.round(weights, 12).tobytes()
+        normalized = weights / weights.sum()
+        key = np.round(normalized, 12).tobytes()
         cached = self._cache.get(key)
         if cached is None:
-            problem = WeightedMaxEnt(self.data, weights / weights.sum(), self.settings.l2)
+            problem = WeightedMaxEnt(self.data, normalized, self.settings.l2)
             cached = problem.solve(start, tol=self.settings.tol, max_iter=self.settings.max_iter)
             self._cache[key] = cached
             self._iterations += cached.iterations
@@ -238,7 +242,7 @@ class Search:
         return cached
 
     def seed_fit(self, weights: np.ndarray, start: np.ndarray | None) -> InnerFit:
-        """A loose fit whose only use is to rank the demonstrations for a first ``w``-step.
+        """Fit loosely, only to rank the demonstrations for a first ``w``-step.
 
         Seeds need no precision, and a single demonstration's fit with a
         small L2 converges slowly (it nearly separates), so seeds get a
@@ -254,7 +258,8 @@ class Search:
 
         BLAS runs single-threaded meanwhile: the products here are small and
         many, and on a busy machine (a sweep runs one job per core) extra BLAS
-        threads only contend; that made L-BFGS-B's own vector steps 100x slower.
+        threads only contend; measured on 2 busy cores, they made one
+        MountainCar fit 6x slower and L-BFGS-B's own vector steps 250x slower.
         """
         with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
             if self.step.n_vertices(self.data.n_demos) <= self.settings.exact_limit:
@@ -287,17 +292,17 @@ class Search:
         return starts
 
     def _alternate_from_starts(self) -> Solution:
-        best: tuple[float, np.ndarray, InnerFit] | None = None
-        starts = self._starts()
-        pooled_params = None
-        for start in starts:
-            fit = self.seed_fit(start, pooled_params)
-            pooled_params = fit.params if pooled_params is None else pooled_params
-            candidate = self._alternate(fit)
-            if best is None or candidate[0] < best[0] - 1e-12:
+        pooled, *singles = self._starts()
+        # The pooled problem is the all-demonstrations vertex's (weights are
+        # normalized), so it is solved exactly once and cached; single
+        # demonstrations only seed.
+        pooled_fit = self.fit(pooled, None)
+        best = self._alternate(pooled_fit)
+        for single in singles:
+            candidate = self._alternate(self.seed_fit(single, pooled_fit.params))
+            if candidate[0] < best[0] - 1e-12:
                 best = candidate
-        assert best is not None
-        return self._solution(best, method="alternation", starts=len(starts))
+        return self._solution(best, method="alternation", starts=1 + len(singles))
 
     def _alternate(self, fit: InnerFit) -> tuple[float, np.ndarray, InnerFit]:
         """Alternate the ``w``-step and the inner fit, then try the step's neighbours.
@@ -364,7 +369,10 @@ def solve_top_m(
 
     Raises:
         ValueError: ``M`` is outside ``(0, D]``.
+
     """
     if not 0 < m <= data.n_demos + 1e-12:
-        raise ValueError(f"M must lie in (0, {data.n_demos}] for {data.n_demos} demonstrations, got {m}.")
+        raise ValueError(
+            f"M must lie in (0, {data.n_demos}] for {data.n_demos} demonstrations, got {m}."
+        )
     return Search(data, TopM(min(float(m), float(data.n_demos))), settings, seed).run()

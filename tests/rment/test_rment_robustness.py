@@ -1,0 +1,44 @@
+"""Representative cells of the robustness target, M = "auto", with the trained experts.
+
+10 clean demonstrations plus k corrupted ones, built as sweeps build them.
+Every corrupted demonstration must get weight 0 and the normalized return
+must be >= 0.95. The full grid (both environments, three corruptions,
+k in {2, 4, 6, 8, 10}) is ``benchmarks/rment_robustness.py``.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+from harness import plugins
+from harness.demos import generate
+from harness.evaluation import evaluate
+
+
+@functools.cache
+def clean_demos(env: str):
+    return generate(plugins.get_env(env), 10, seed=0)
+
+
+@pytest.mark.parametrize(
+    ("env", "corruption", "k"),
+    [
+        ("mountaincar", "action-flip", 8),
+        ("mountaincar", "random-label", 10),
+        ("acrobot", "random", 10),
+        ("acrobot", "action-flip", 4),
+    ],
+)
+def test_corrupted_demonstrations_get_weight_zero_and_the_expert_return_holds(
+    env, corruption, k
+) -> None:
+    spec = plugins.get_env(env)
+    demos = plugins.make_corruption(corruption).apply(clean_demos(env), spec, k, seed=0)
+    result = plugins.make_learner("rment").fit(list(demos.trajectories), spec.task(), seed=0)
+    np.testing.assert_array_equal(result.weights[demos.corrupted], 0.0)
+    np.testing.assert_allclose(result.weights[~demos.corrupted], 0.1)
+    assert result.diagnostics["M"] == 10.0
+    assert evaluate(result.policy, spec, episodes=50, seed=0).normalized >= 0.95
