@@ -19,9 +19,11 @@ expert's greedy 100-episode mean to its bar (:data:`BARS`).
 
 The expert's randomness: :meth:`SB3Expert.predict` with ``deterministic=False``
 samples from the policy's action distribution with the expert's own NumPy
-generator (categorical policies), or with torch's generator reseeded from it
-inside ``fork_rng`` (other distributions). The same seed therefore gives the
-same actions, whatever else the process does with global random state.
+generator (categorical policies, all of the built-in ones), or with torch's
+generator reseeded from it inside ``fork_rng`` (other distributions). The
+same seed therefore gives the same actions, whatever else the process does
+with global random state. Greedy actions are the most probable ones, as in
+stable-baselines3.
 """
 
 from __future__ import annotations
@@ -201,24 +203,52 @@ class SB3Expert:
 
     def predict(self, observation, state=None, episode_start=None, deterministic=False):
         """Return actions for a batch of observations (SB3 convention)."""
-        import torch
-        from stable_baselines3.common.distributions import CategoricalDistribution
-
         obs = np.asarray(observation)
         if self.normalization is not None:
             obs = self.normalization(obs)
+        logits = self._categorical_logits(obs)
+        if logits is None:
+            return self._predict_generic(obs, state, episode_start, deterministic)
         if deterministic:
-            return self.model.predict(obs, state, episode_start, deterministic=True)
-        policy = self.model.policy
-        obs_tensor, vectorized = policy.obs_to_tensor(obs)
-        with torch.no_grad():
-            distribution = policy.get_distribution(obs_tensor)
-        if isinstance(distribution, CategoricalDistribution):
-            # Inverse-CDF sampling with NumPy: exact, seeded and cheaper than torch.
-            cdf = distribution.distribution.probs.numpy().cumsum(axis=1)
+            actions = logits.argmax(axis=1)
+        else:
+            # Inverse-CDF sampling of softmax(logits) with the expert's generator.
+            weights = np.exp(logits - logits.max(axis=1, keepdims=True))
+            cdf = weights.cumsum(axis=1)
             u = self._rng.random((len(cdf), 1)) * cdf[:, -1:]
             actions = np.minimum((cdf <= u).sum(axis=1), cdf.shape[1] - 1)
-            return (actions if vectorized else actions[0]), state
+        single = obs.shape == self.model.observation_space.shape
+        return (actions[0] if single else actions), state
+
+    def _categorical_logits(self, obs: np.ndarray) -> np.ndarray | None:
+        """The action logits of an actor-critic categorical policy, else ``None``.
+
+        The same computation as ``ActorCriticPolicy.get_distribution`` without
+        building torch distribution objects, which dominate the cost per step.
+        """
+        import torch
+        from stable_baselines3.common.distributions import CategoricalDistribution
+        from stable_baselines3.common.policies import ActorCriticPolicy
+        from stable_baselines3.common.preprocessing import preprocess_obs
+
+        policy = self.model.policy
+        if not (
+            isinstance(policy, ActorCriticPolicy)
+            and isinstance(policy.action_dist, CategoricalDistribution)
+        ):
+            return None
+        space = self.model.observation_space
+        batch = torch.as_tensor(obs.reshape(-1, *space.shape))
+        with torch.no_grad():
+            x = preprocess_obs(batch, space, normalize_images=policy.normalize_images)
+            latent = policy.mlp_extractor.forward_actor(policy.pi_features_extractor(x))
+            return policy.action_net(latent).numpy().astype(np.float64)
+
+    def _predict_generic(self, obs, state, episode_start, deterministic):
+        import torch
+
+        if deterministic:
+            return self.model.predict(obs, state, episode_start, deterministic=True)
         torch_seed = int(self._rng.integers(2**63))
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(torch_seed)

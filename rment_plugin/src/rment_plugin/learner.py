@@ -158,6 +158,7 @@ class RMENT(Learner):
             "objective": solution.objective,
             "method": solution.method,
             "starts": solution.starts,
+            "screened_out": solution.screened_out,
             "rounds": solution.rounds,
             "inner_fits": solution.inner_fits,
             "iterations": solution.iterations,

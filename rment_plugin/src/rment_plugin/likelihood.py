@@ -61,6 +61,8 @@ class InnerFit:
         value: The objective at ``params``, L2 term included.
         iterations: L-BFGS iterations taken.
         converged: Whether L-BFGS met its tolerance within the iteration limit.
+        suboptimality: An upper bound on ``value`` minus the true minimum,
+            ``||∇||² / (2 l2)`` (the objective is ``l2``-strongly convex).
 
     """
 
@@ -68,6 +70,7 @@ class InnerFit:
     value: float
     iterations: int
     converged: bool
+    suboptimality: float
 
 
 class WeightedMaxEnt:
@@ -136,4 +139,5 @@ class WeightedMaxEnt:
             value=float(result.fun),
             iterations=int(result.nit),
             converged=bool(result.success),
+            suboptimality=float(result.jac @ result.jac) / (2.0 * self.l2),
         )

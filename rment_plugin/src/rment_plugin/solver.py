@@ -17,10 +17,13 @@ Block-coordinate descent (alternation) never increases the objective and
 stops in a few rounds, but may stop in a local optimum, so it is run from
 several starting points: the pooled fit of all demonstrations and fits of
 single demonstrations (a clean demonstration's own fit already ranks the
-other clean ones first). Because the LP's optimum is a vertex of the capped
-simplex for every ``Λ``, the global optimum is the best inner fit over all
-vertices; when there are at most ``exact_limit`` of them the search
-enumerates them all and is exact.
+other clean ones first). A single-demonstration start is first followed with
+cheap, loose inner fits; it is continued with exact fits only unless its end
+point is provably worse than the best found so far (a loose fit's value minus
+its suboptimality bound is a lower bound on the exact value). Because the LP's
+optimum is a vertex of the capped simplex for every ``Λ``, the global optimum
+is the best inner fit over all vertices; when there are at most
+``exact_limit`` of them the search enumerates them all and is exact.
 
 The search is written against a :class:`WeightStep` so that the automatic
 choice of ``M`` (:mod:`rment_plugin.auto_m`) reuses it with a different
@@ -30,6 +33,7 @@ reach the same subset cost one fit.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Iterator
@@ -44,9 +48,9 @@ from rment_plugin.likelihood import InnerFit, WeightedMaxEnt, demo_scores
 
 #: BLAS threads while searching (see :meth:`Search.run`).
 BLAS_THREADS = 1
-#: L-BFGS tolerance and iteration budget of the fits that only seed the alternation.
-SEED_TOL = 1e-6
-SEED_MAX_ITER = 100
+#: L-BFGS tolerance and iteration budget of the loose fits that screen starts.
+LOOSE_TOL = 1e-6
+LOOSE_MAX_ITER = 100
 
 
 @dataclass(frozen=True)
@@ -183,6 +187,8 @@ class Solution:
         objective: The outer objective at (``Λ``, ``w``).
         method: ``"enumeration"`` (exact) or ``"alternation"`` (multi-start).
         starts: Starting points the alternation was run from (0 when enumerating).
+        screened_out: Starts dropped after screening, their end point provably
+            worse than the best.
         rounds: Alternation rounds over all starts.
         inner_fits: Distinct weight vectors whose inner problem was solved.
         iterations: L-BFGS iterations over all inner fits.
@@ -196,6 +202,7 @@ class Solution:
     objective: float
     method: str
     starts: int
+    screened_out: int
     rounds: int
     inner_fits: int
     iterations: int
@@ -224,6 +231,8 @@ class Search:
         self.data, self.step, self.settings = data, step, settings
         self._rng = np.random.default_rng(seed)
         self._cache: dict[bytes, InnerFit] = {}
+        self._loose_cache: dict[bytes, InnerFit] = {}
+        self._screened_out = 0
         self._iterations = 0
         self._unconverged = 0
         self._rounds = 0
@@ -241,17 +250,22 @@ class Search:
             self._unconverged += int(not cached.converged)
         return cached
 
-    def seed_fit(self, weights: np.ndarray, start: np.ndarray | None) -> InnerFit:
-        """Fit loosely, only to rank the demonstrations for a first ``w``-step.
+    def loose_fit(self, weights: np.ndarray, start: np.ndarray | None) -> InnerFit:
+        """Fit (or recall) ``weights`` loosely, for screening a start.
 
-        Seeds need no precision, and a single demonstration's fit with a
-        small L2 converges slowly (it nearly separates), so seeds get a
-        looser tolerance and a short iteration budget and stay out of the cache.
+        Screening needs rankings, not digits, and a single demonstration's fit
+        with a small L2 converges slowly (it nearly separates), so these fits
+        get a looser tolerance, a short iteration budget and a cache of their own.
         """
-        problem = WeightedMaxEnt(self.data, weights / weights.sum(), self.settings.l2)
-        fit = problem.solve(start, tol=SEED_TOL, max_iter=SEED_MAX_ITER)
-        self._iterations += fit.iterations
-        return fit
+        normalized = weights / weights.sum()
+        key = np.round(normalized, 12).tobytes()
+        cached = self._loose_cache.get(key)
+        if cached is None:
+            problem = WeightedMaxEnt(self.data, normalized, self.settings.l2)
+            cached = problem.solve(start, tol=LOOSE_TOL, max_iter=LOOSE_MAX_ITER)
+            self._loose_cache[key] = cached
+            self._iterations += cached.iterations
+        return cached
 
     def run(self) -> Solution:
         """Enumerate when the vertices are few enough, otherwise alternate from every start.
@@ -294,27 +308,46 @@ class Search:
     def _alternate_from_starts(self) -> Solution:
         pooled, *singles = self._starts()
         # The pooled problem is the all-demonstrations vertex's (weights are
-        # normalized), so it is solved exactly once and cached; single
-        # demonstrations only seed.
+        # normalized), so it is solved exactly and cached.
         pooled_fit = self.fit(pooled, None)
-        best = self._alternate(pooled_fit)
+        best = self._alternate(self._select(pooled_fit), pooled_fit.params)
         for single in singles:
-            candidate = self._alternate(self.seed_fit(single, pooled_fit.params))
+            weights, loose = self._screen(self.loose_fit(single, pooled_fit.params))
+            lower_bound = dataclasses.replace(loose, value=loose.value - loose.suboptimality)
+            if self.step.objective(weights, lower_bound) > best[0]:
+                self._screened_out += 1
+                continue
+            candidate = self._alternate(weights, loose.params)
             if candidate[0] < best[0] - 1e-12:
                 best = candidate
         return self._solution(best, method="alternation", starts=1 + len(singles))
 
-    def _alternate(self, fit: InnerFit) -> tuple[float, np.ndarray, InnerFit]:
-        """Alternate the ``w``-step and the inner fit, then try the step's neighbours.
+    def _select(self, fit: InnerFit) -> np.ndarray:
+        return self.step.select(demo_scores(self.data, fit.params), fit.params)
+
+    def _screen(self, fit: InnerFit) -> tuple[np.ndarray, InnerFit]:
+        """Alternate with loose fits from ``fit`` until the weights repeat."""
+        weights = self._select(fit)
+        for _ in range(self.settings.max_rounds):
+            fit = self.loose_fit(weights, fit.params)
+            proposal = self._select(fit)
+            if np.array_equal(proposal, weights):
+                break
+            weights = proposal
+        return weights, fit
+
+    def _alternate(
+        self, weights: np.ndarray, start: np.ndarray
+    ) -> tuple[float, np.ndarray, InnerFit]:
+        """Alternate exact inner fits and ``w``-steps from ``weights``, then try neighbours.
 
         Stops when ``w`` repeats or stops improving and no neighbour is better.
         """
-        weights = self.step.select(demo_scores(self.data, fit.params), fit.params)
-        fit = self.fit(weights, fit.params)
+        fit = self.fit(weights, start)
         value = self.step.objective(weights, fit)
         for _ in range(self.settings.max_rounds):
             self._rounds += 1
-            proposal = self.step.select(demo_scores(self.data, fit.params), fit.params)
+            proposal = self._select(fit)
             if np.array_equal(proposal, weights):
                 proposal, proposal_fit, proposal_value = self._best_neighbour(weights, fit)
             else:
@@ -349,6 +382,7 @@ class Search:
             objective=float(value),
             method=method,
             starts=starts,
+            screened_out=self._screened_out,
             rounds=self._rounds,
             inner_fits=len(self._cache),
             iterations=self._iterations,
