@@ -135,9 +135,12 @@ class RBFFeatures(FeatureMap):
     def transform(self, observations: np.ndarray) -> np.ndarray:
         """Return RBF activations (and the bias), shape ``(N, n_features)``."""
         centres = _require_fitted(self._centres, "RBFFeatures")
-        z = self._scale(observations)  # type: ignore[misc]
-        d2 = (((z[:, None, :] - centres[None, :, :]) / self._sigma) ** 2).sum(axis=-1)
-        phi = np.exp(-0.5 * d2)
+        # Squared scaled distances as |z|² − 2 z·c + |c|²: one matrix product
+        # instead of an (N, centres, dim) temporary.
+        z = self._scale(observations) / self._sigma  # type: ignore[misc]
+        c = centres / self._sigma
+        d2 = (z * z).sum(axis=1)[:, None] - 2.0 * (z @ c.T) + (c * c).sum(axis=1)[None, :]
+        phi = np.exp(-0.5 * np.maximum(d2, 0.0))
         if self.bias:
             phi = np.concatenate([phi, np.ones((len(phi), 1))], axis=1)
         return phi

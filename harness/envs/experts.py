@@ -221,7 +221,7 @@ class SB3Expert:
         return (actions[0] if single else actions), state
 
     def _categorical_logits(self, obs: np.ndarray) -> np.ndarray | None:
-        """The action logits of an actor-critic categorical policy, else ``None``.
+        """Return the action logits of an actor-critic categorical policy, else ``None``.
 
         The same computation as ``ActorCriticPolicy.get_distribution`` without
         building torch distribution objects, which dominate the cost per step.

@@ -172,6 +172,7 @@ class Cost:
         runs: Successful runs.
         fit_seconds_mean: Mean fit wall time.
         fit_seconds_max: Longest fit.
+        cpu_seconds_mean: Mean CPU time of a whole job (``nan`` if not recorded).
         env_steps_mean: Mean environment steps used while fitting.
         env_steps_max: Most environment steps one fit used.
         env_step_budget: The budget the runs were given (``None`` if not recorded).
@@ -183,6 +184,7 @@ class Cost:
     runs: int
     fit_seconds_mean: float
     fit_seconds_max: float
+    cpu_seconds_mean: float
     env_steps_mean: float
     env_steps_max: int
     env_step_budget: int | None
@@ -402,6 +404,7 @@ def _costs(runs: Sequence[Run]) -> tuple[Cost, ...]:
                 runs=len(ok),
                 fit_seconds_mean=_mean(r.fit_seconds for r in ok),
                 fit_seconds_max=max((r.fit_seconds for r in ok), default=float("nan")),
+                cpu_seconds_mean=_mean(r.cpu_seconds for r in ok),
                 env_steps_mean=_mean(float(r.env_steps) for r in ok),
                 env_steps_max=max((r.env_steps for r in ok), default=0),
                 env_step_budget=max(budgets) if budgets else None,

@@ -78,17 +78,17 @@ def board_figure(board: Board, colors: dict[str, tuple[float, float, float, floa
     axes.set_xlim(-0.02 * right, 1.02 * right)
     span = max(highs) - min(lows)
     axes.set_ylim(min(lows) - 0.06 * span, max(highs) + 0.06 * span)
-    # Name the reference levels at the right edge, inside the axes.
+    # Name the reference levels just outside the right edge, clear of the data.
     transform = axes.get_yaxis_transform()
-    axes.text(0.99, 1.0, "expert", transform=transform, ha="right", va="bottom", color="0.35")
-    axes.text(0.99, 0.0, "random", transform=transform, ha="right", va="bottom", color="0.35")
+    for level, name in ((1.0, "expert"), (0.0, "random")):
+        axes.text(1.01, level, name, transform=transform, ha="left", va="center", color="0.35")
     axes.set_xlabel("share of corrupted demonstrations")
     axes.set_ylabel("normalized return (IQM over seeds, 95% CI)")
     axes.set_title(board_title(board))
     axes.grid(True, color="0.92", linewidth=0.8)
     axes.set_axisbelow(True)
     if drawn:
-        axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+        axes.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
     return figure
 
 

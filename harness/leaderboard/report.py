@@ -251,9 +251,11 @@ def render(
     )
     files["cost.md"] = _section(
         "Cost",
-        "Wall time of the fit (seconds, on the machine that ran the rows) and environment "
-        "steps the learner took while fitting (0 for learners that only read "
-        "demonstrations), over the successful runs of every level and corruption.",
+        "Wall time of the fit (seconds, on the machine that ran the rows; it grows when "
+        "other processes share the cores), CPU time of the whole job (demonstrations, fit "
+        "and evaluation, in the job's process; it does not) and environment steps the "
+        "learner took while fitting (0 for learners that only read demonstrations), over "
+        "the successful runs of every level and corruption.",
         tables.cost_markdown(leaderboard),
     )
     for name, (records, header) in tables.CSV_FILES.items():

@@ -70,9 +70,10 @@ _JSON = (
     "corrupted_labels",
     "diagnostics",
     "versions",
+    "timings",
 )
 #: Columns the sweep runner adds beyond the documented ones; read when present.
-OPTIONAL_COLUMNS = ("label", "eval_episodes", "env_step_budget")
+OPTIONAL_COLUMNS = ("label", "eval_episodes", "env_step_budget", "timings")
 #: Columns a leaderboard cannot do without.
 REQUIRED = ("job_key", "suite", "env", "learner", "corruption", "n_clean", "n_corrupted", "seed")
 
@@ -116,6 +117,9 @@ class Run:
         episodes: Evaluation episodes behind ``mean_return``.
         env_step_budget: Environment steps an interactive learner was allowed,
             ``None`` when the row does not record it.
+        cpu_seconds: CPU time of the whole job (demonstrations, fit,
+            evaluation) in its worker process, ``nan`` when not recorded.
+            Unlike wall time, it does not grow when other processes share the cores.
 
     """
 
@@ -146,6 +150,7 @@ class Run:
     learner_version: str
     episodes: int
     env_step_budget: int | None
+    cpu_seconds: float
 
 
 def _blank(value: Any) -> bool:
@@ -223,6 +228,7 @@ def parse_row(row: Mapping[str, Any], where: str) -> Run:
         learner_version=p["learner_version"] or "",
         episodes=p["eval_episodes"] or len(p["episode_returns"] or []),
         env_step_budget=p["env_step_budget"],
+        cpu_seconds=_float((p["timings"] or {}).get("cpu")),
     )
 
 

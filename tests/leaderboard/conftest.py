@@ -69,7 +69,7 @@ def row(
         "label": label,
         "eval_episodes": 5,
         "env_step_budget": 0,
-        "timings": json.dumps({}),
+        "timings": json.dumps({"cpu": 2 * fit_seconds} if ok else {}),
     }
     values.update(extra)
     return values

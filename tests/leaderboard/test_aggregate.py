@@ -80,6 +80,8 @@ def test_costs_references_and_provenance(suite_rows) -> None:
     assert rment.env_steps_mean == pytest.approx(240.0)
     assert rment.env_steps_max == 400
     assert rment.fit_seconds_max == 2.5
+    # Job CPU is twice the fit time in these rows: 3 runs at 1 s, 12 at 0.5 + seed.
+    assert rment.cpu_seconds_mean == pytest.approx(2 * (3 * 1.0 + 4 * (0.5 + 1.5 + 2.5)) / 15)
     (reference,) = leaderboard.references
     assert reference.random == pytest.approx(-200.0)
     assert reference.expert == pytest.approx(-100.0)

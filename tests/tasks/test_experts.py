@@ -10,6 +10,7 @@ import pytest
 
 from harness import plugins
 from harness.cli import main
+from harness.demos import generate
 from harness.envs import experts
 from harness.envs.experts import BARS, RECIPES, ObsNormalization, SB3Expert
 
@@ -49,6 +50,18 @@ def test_sampling_is_seeded_and_follows_the_policy() -> None:
     assert not np.array_equal(first, spec.load_expert(seed=4).predict(obs)[0])
     frequencies = np.bincount(first, minlength=3) / len(first)
     np.testing.assert_allclose(frequencies, probs, atol=0.03)
+
+
+@pytest.mark.parametrize("name", sorted(RECIPES))
+def test_greedy_actions_are_stable_baselines3_s(name) -> None:
+    spec = plugins.get_env(name)
+    expert = spec.load_expert(0)
+    obs = np.concatenate([t.obs for t in generate(spec, 2, seed=1).trajectories])
+    model_obs = obs if expert.normalization is None else expert.normalization(obs)
+    np.testing.assert_array_equal(
+        expert.predict(obs, deterministic=True)[0],
+        expert.model.predict(model_obs, deterministic=True)[0],
+    )
 
 
 def test_single_observation_gives_a_single_action() -> None:

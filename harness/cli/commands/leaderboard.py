@@ -108,5 +108,5 @@ def run(args: argparse.Namespace) -> int:
         # RowError and GridworldTableError are ValueErrors naming the file, row and field.
         print(f"harness leaderboard: error: {exc}", file=sys.stderr)
         return 2
-    print(f"Wrote {len(written)} files from {len(rows)} rows of {source} to {args.out}.")
+    print(f"Wrote {len(written)} files from {len(rows)} rows of {source}: {args.out / 'README.md'}")
     return 0

@@ -49,8 +49,8 @@ from rment_plugin.likelihood import InnerFit, WeightedMaxEnt, demo_scores
 #: BLAS threads while searching (see :meth:`Search.run`).
 BLAS_THREADS = 1
 #: L-BFGS tolerance and iteration budget of the loose fits that screen starts.
-LOOSE_TOL = 1e-6
-LOOSE_MAX_ITER = 100
+LOOSE_TOL = 1e-4
+LOOSE_MAX_ITER = 30
 
 
 @dataclass(frozen=True)
@@ -312,7 +312,9 @@ class Search:
         pooled_fit = self.fit(pooled, None)
         best = self._alternate(self._select(pooled_fit), pooled_fit.params)
         for single in singles:
-            weights, loose = self._screen(self.loose_fit(single, pooled_fit.params))
+            weights, loose = self._screen(
+                self.loose_fit(single, pooled_fit.params), pooled_fit.params
+            )
             lower_bound = dataclasses.replace(loose, value=loose.value - loose.suboptimality)
             if self.step.objective(weights, lower_bound) > best[0]:
                 self._screened_out += 1
@@ -325,11 +327,11 @@ class Search:
     def _select(self, fit: InnerFit) -> np.ndarray:
         return self.step.select(demo_scores(self.data, fit.params), fit.params)
 
-    def _screen(self, fit: InnerFit) -> tuple[np.ndarray, InnerFit]:
-        """Alternate with loose fits from ``fit`` until the weights repeat."""
+    def _screen(self, fit: InnerFit, warm: np.ndarray) -> tuple[np.ndarray, InnerFit]:
+        """Alternate with loose fits, warm-started from ``warm``, until the weights repeat."""
         weights = self._select(fit)
         for _ in range(self.settings.max_rounds):
-            fit = self.loose_fit(weights, fit.params)
+            fit = self.loose_fit(weights, warm)
             proposal = self._select(fit)
             if np.array_equal(proposal, weights):
                 break
