@@ -186,6 +186,7 @@ def plot(rows: list[dict[str, Any]], out: Path, threshold: float) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import EngFormatter
 
     envs = sorted({r["env"] for r in rows})
     fig, axes = plt.subplots(1, len(envs), figsize=(5 * len(envs), 3.8), squeeze=False)
@@ -208,7 +209,7 @@ def plot(rows: list[dict[str, Any]], out: Path, threshold: float) -> None:
                     color=color,
                     alpha=0.8 if len(group) == 1 else 0.3,
                     lw=1,
-                    label=f"{learner} (training episodes, {len(group)} seeds)" if i == 0 else None,
+                    label=f"{learner}, training episodes (n={len(group)})" if i == 0 else None,
                 )
             same_grid = all(r["curve_env_steps"] == group[0]["curve_env_steps"] for r in group)
             if len(group) > 1 and same_grid:
@@ -225,6 +226,7 @@ def plot(rows: list[dict[str, Any]], out: Path, threshold: float) -> None:
             )
         ax.axhline(threshold, color="k", lw=0.6, ls="--")
         ax.set_title(env)
+        ax.xaxis.set_major_formatter(EngFormatter())
         ax.set_xlabel("environment steps")
         ax.set_ylabel("normalized return")
         ax.set_ylim(-0.2, 1.2)

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from harness.demos import generate
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from harness import FitResult, plugins
+from harness.demos import generate
 
-# Interactive learners get a budget this small so the contract test stays fast.
-BUDGET = 4_000
+# Two of FEM's and GTAL's 5,000-step iterations: enough to exercise the loop, still fast.
+BUDGET = 10_000
 
 
 @pytest.fixture(scope="module")

@@ -7,9 +7,9 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pytest
 from imitation.data.types import TrajectoryWithRew
-from rment_plugin.data import StackedDemos
 
 from harness.envs import gridworld
+from rment_plugin.data import StackedDemos
 
 UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
 

@@ -8,11 +8,11 @@ import re
 import gymnasium as gym
 import numpy as np
 import pytest
-from rment_plugin.learner import RMENT, RMENTOptions
-from rment_plugin.policy import LogLinearPolicy
 
 from harness import plugins
 from harness.options import OptionError
+from rment_plugin.learner import RMENT, RMENTOptions
+from rment_plugin.policy import LogLinearPolicy
 
 
 @pytest.fixture(scope="module")

@@ -7,12 +7,12 @@ import re
 import numpy as np
 import pytest
 from imitation.data.types import TrajectoryWithRew
-from rment_plugin.data import stack_demos
-from rment_plugin.likelihood import WeightedMaxEnt, demo_scores
 from scipy.optimize import approx_fprime
 from scipy.special import logsumexp
 
 from harness.features import OneHotFeatures
+from rment_plugin.data import stack_demos
+from rment_plugin.likelihood import WeightedMaxEnt, demo_scores
 
 
 def test_demo_scores_are_average_log_likelihoods(make_instance) -> None:
@@ -98,3 +98,15 @@ def test_stacking_keeps_order_and_drops_final_observations() -> None:
     np.testing.assert_array_equal(data.demo, [0, 0, 1])
     np.testing.assert_array_equal(data.lengths, [2, 1])
     np.testing.assert_array_equal(data.features.argmax(axis=1), [20, 21, 20])
+
+
+def test_suboptimality_bound_brackets_the_exact_minimum(make_instance) -> None:
+    # The screening of restarts relies on value - suboptimality <= minimum <= value.
+    rng = np.random.default_rng(4)
+    data = make_instance(rng, 6)
+    problem = WeightedMaxEnt(data, np.full(6, 1 / 6), l2=1e-3)
+    exact = problem.solve(None, tol=1e-12, max_iter=5000)
+    for max_iter in (2, 5, 20):
+        loose = problem.solve(None, tol=1e-12, max_iter=max_iter)
+        assert loose.value - loose.suboptimality <= exact.value <= loose.value
+    assert exact.suboptimality < 1e-12

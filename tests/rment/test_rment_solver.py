@@ -8,6 +8,7 @@ import re
 
 import numpy as np
 import pytest
+
 from rment_plugin.auto_m import BeatsUniform, solve_auto
 from rment_plugin.likelihood import WeightedMaxEnt
 from rment_plugin.solver import SearchSettings, TopM, solve_top_m

@@ -117,7 +117,18 @@ def _m_message(value: object) -> str:
 
 
 class RMENT(Learner):
-    """RM-ENT: robust max-ent behavior cloning that weights out wrong demonstrations."""
+    """RM-ENT: robust max-ent behavior cloning that weights out wrong demonstrations.
+
+    The fit result's ``weights`` are ``w_d / M`` (the paper's table: 0.5 for
+    each of two trusted demonstrations, 0 for a dropped one). Its
+    ``diagnostics`` say why: ``scores`` (each demonstration's ``c_d`` under
+    the learned policy; with ``M = "auto"`` a demonstration is trusted when its
+    score beats ``uniform_score`` = ``−log |A|``), ``M`` (the trusted mass,
+    chosen or given), ``M_option``, ``objective``, ``method`` (``enumeration``
+    or ``alternation``), ``starts`` and ``screened_out`` (restarts tried and
+    dropped after screening), ``rounds``, ``inner_fits``, ``iterations``
+    (L-BFGS, over all fits), ``unconverged``, ``n_transitions`` and ``n_features``.
+    """
 
     Options = RMENTOptions
 

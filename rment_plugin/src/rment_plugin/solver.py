@@ -190,9 +190,9 @@ class Solution:
         screened_out: Starts dropped after screening, their end point provably
             worse than the best.
         rounds: Alternation rounds over all starts.
-        inner_fits: Distinct weight vectors whose inner problem was solved.
+        inner_fits: Inner problems solved (exact and loose).
         iterations: L-BFGS iterations over all inner fits.
-        unconverged: Inner fits that stopped before meeting the tolerance.
+        unconverged: Exact inner fits that stopped before meeting the tolerance.
 
     """
 
@@ -239,16 +239,7 @@ class Search:
 
     def fit(self, weights: np.ndarray, start: np.ndarray | None) -> InnerFit:
         """Solve (or recall) the inner problem of ``weights``, normalized to ``w / Σ w``."""
-        normalized = weights / weights.sum()
-        key = np.round(normalized, 12).tobytes()
-        cached = self._cache.get(key)
-        if cached is None:
-            problem = WeightedMaxEnt(self.data, normalized, self.settings.l2)
-            cached = problem.solve(start, tol=self.settings.tol, max_iter=self.settings.max_iter)
-            self._cache[key] = cached
-            self._iterations += cached.iterations
-            self._unconverged += int(not cached.converged)
-        return cached
+        return self._solve(self._cache, weights, start, self.settings.tol, self.settings.max_iter)
 
     def loose_fit(self, weights: np.ndarray, start: np.ndarray | None) -> InnerFit:
         """Fit (or recall) ``weights`` loosely, for screening a start.
@@ -257,14 +248,26 @@ class Search:
         with a small L2 converges slowly (it nearly separates), so these fits
         get a looser tolerance, a short iteration budget and a cache of their own.
         """
+        return self._solve(self._loose_cache, weights, start, LOOSE_TOL, LOOSE_MAX_ITER)
+
+    def _solve(
+        self,
+        cache: dict[bytes, InnerFit],
+        weights: np.ndarray,
+        start: np.ndarray | None,
+        tol: float,
+        max_iter: int,
+    ) -> InnerFit:
         normalized = weights / weights.sum()
         key = np.round(normalized, 12).tobytes()
-        cached = self._loose_cache.get(key)
+        cached = cache.get(key)
         if cached is None:
             problem = WeightedMaxEnt(self.data, normalized, self.settings.l2)
-            cached = problem.solve(start, tol=LOOSE_TOL, max_iter=LOOSE_MAX_ITER)
-            self._loose_cache[key] = cached
+            cached = problem.solve(start, tol=tol, max_iter=max_iter)
+            cache[key] = cached
             self._iterations += cached.iterations
+            if cache is self._cache:
+                self._unconverged += int(not cached.converged)
         return cached
 
     def run(self) -> Solution:
@@ -386,7 +389,7 @@ class Search:
             starts=starts,
             screened_out=self._screened_out,
             rounds=self._rounds,
-            inner_fits=len(self._cache),
+            inner_fits=len(self._cache) + len(self._loose_cache),
             iterations=self._iterations,
             unconverged=self._unconverged,
         )

@@ -1,0 +1,37 @@
+"""The feature maps RM-ENT uses by default (harness.features)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from harness.features import FourierFeatures, RBFFeatures
+
+
+def test_rbf_activations_are_gaussians_around_a_grid_on_the_data_range() -> None:
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(300, 2)) * [0.5, 0.03] + [-0.5, 0.0]
+    rbf = RBFFeatures(per_dim=4, width=1.5).fit(obs)
+    phi = rbf.transform(obs[:7])
+    assert phi.shape == (7, 17) and rbf.n_features == 17
+    np.testing.assert_array_equal(phi[:, -1], 1.0)
+    z = (obs - obs.mean(axis=0)) / obs.std(axis=0)
+    axes = [np.linspace(z[:, i].min(), z[:, i].max(), 4) for i in range(2)]
+    centres = np.array([(a, b) for a in axes[0] for b in axes[1]])
+    sigma = 1.5 * (z.max(axis=0) - z.min(axis=0)) / 3
+    expected = np.exp(-0.5 * (((z[:7, None, :] - centres[None]) / sigma) ** 2).sum(axis=-1))
+    np.testing.assert_allclose(phi[:, :-1], expected, atol=1e-12)
+
+
+def test_rbf_default_grid_is_15_by_15() -> None:
+    obs = np.random.default_rng(1).normal(size=(50, 2))
+    assert RBFFeatures().fit(obs).n_features == 15 * 15 + 1
+
+
+def test_fourier_features_are_reproducible_from_their_seed() -> None:
+    obs = np.random.default_rng(2).normal(size=(40, 6))
+    first = FourierFeatures(n_components=8, seed=3).fit(obs).transform(obs)
+    again = FourierFeatures(n_components=8, seed=3).fit(obs).transform(obs)
+    other = FourierFeatures(n_components=8, seed=4).fit(obs).transform(obs)
+    np.testing.assert_array_equal(first, again)
+    assert not np.allclose(first, other)
+    assert first.shape == (40, 9)
