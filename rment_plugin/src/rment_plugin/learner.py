@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import gymnasium as gym
+import numpy as np
 
 from harness.features import FeatureMap
 from harness.learner import FitResult, Learner
@@ -30,11 +31,15 @@ from harness.options import OptionError
 from harness.task import Task
 from rment_plugin.auto_m import solve_auto
 from rment_plugin.data import stack_demos, stack_observations
+from rment_plugin.likelihood import WeightedMaxEnt
 from rment_plugin.policy import LogLinearPolicy
 from rment_plugin.solver import SearchSettings, solve_top_m
 
 if TYPE_CHECKING:
     from imitation.data.types import Trajectory
+
+#: Most solves while the feature map is refitted to the trusted demonstrations.
+MAX_SOLVES = 3
 
 
 @dataclass(frozen=True)
@@ -47,10 +52,16 @@ class RMENTOptions:
             need not come out whole, the marginal demonstration then gets a
             fractional weight), or ``"auto"`` to choose it from the data
             (:mod:`rment_plugin.auto_m`).
-        l2: L2 penalty ``(l2 / 2) ||λ||²`` of the policy parameters; keeps
-            them finite when a demonstration is perfectly separable. Larger
-            values fit faster but blur the policy: on MountainCar 1e-4 loses
-            up to 11% of the expert's normalized return that 1e-5 keeps.
+        l2: L2 penalty ``(l2 / 2) ||λ||²`` of the final policy, fitted to the
+            chosen weights; keeps the parameters finite when a demonstration
+            is perfectly separable. Larger values fit faster but blur the
+            policy: on MountainCar 1e-4 loses up to 11% of the expert's
+            normalized return that 1e-5 keeps.
+        select_l2: L2 penalty of the fits that choose the weights. Choosing
+            needs a smoother policy than imitating: a nearly unregularized one
+            can fit a wrong demonstration in the states only it visits
+            (on MountainCar, 5 of 6 flipped demonstrations beat chance with
+            1e-5), while a smoother one has to agree with the majority there.
         restarts: Most single-demonstration starts of the alternation.
         exact_limit: Enumerate every candidate weight vertex (exact global
             optimum) when there are at most this many.
@@ -64,6 +75,7 @@ class RMENTOptions:
 
     M: int | float | str = "auto"
     l2: float = 1e-5
+    select_l2: float = 1e-3
     restarts: int = 10
     exact_limit: int = 512
     tol: float = 1e-8
@@ -82,8 +94,11 @@ class RMENTOptions:
             raise OptionError(_m_message(m))
         elif isinstance(m, float) and not 0.0 < m <= 1.0:
             raise OptionError(_m_message(m) + " A count must be given as an integer.")
-        if self.l2 <= 0:
-            raise OptionError(f"RM-ENT option 'l2' must be positive, got {self.l2}.")
+        for name in ("l2", "select_l2"):
+            if getattr(self, name) <= 0:
+                raise OptionError(
+                    f"RM-ENT option '{name}' must be positive, got {getattr(self, name)}."
+                )
         if self.restarts < 0 or self.exact_limit < 0:
             raise OptionError("RM-ENT options 'restarts' and 'exact_limit' must be >= 0.")
         if self.tol <= 0 or self.max_iter < 1 or self.max_rounds < 1:
@@ -127,7 +142,9 @@ class RMENT(Learner):
     chosen or given), ``M_option``, ``objective``, ``method`` (``enumeration``
     or ``alternation``), ``starts`` and ``screened_out`` (restarts tried and
     dropped after screening), ``rounds``, ``inner_fits``, ``iterations``
-    (L-BFGS, over all fits), ``unconverged``, ``n_transitions`` and ``n_features``.
+    (L-BFGS, over all fits), ``unconverged``, ``n_transitions``, ``n_features``
+    and ``solves`` (how often the problem was solved while the feature map was
+    refitted to the trusted demonstrations, at most ``MAX_SOLVES``).
     """
 
     Options = RMENTOptions
@@ -145,22 +162,41 @@ class RMENT(Learner):
                 "RMENTOptions(features=...)."
             )
         n_actions = int(task.action_space.n)
-        fitted = feature_map.fit(stack_observations(demos))
-        data = stack_demos(demos, fitted, n_actions)
         settings = SearchSettings(
-            l2=options.l2,
+            l2=options.select_l2,
             tol=options.tol,
             max_iter=options.max_iter,
             max_rounds=options.max_rounds,
             restarts=options.restarts,
             exact_limit=options.exact_limit,
         )
-        mass = options.trusted_mass(data.n_demos)
-        if mass is None:
-            solution = solve_auto(data, settings, seed=seed)
-        else:
-            solution = solve_top_m(data, mass, settings, seed=seed)
+        mass = options.trusted_mass(len(demos))
+        # A data-driven feature map (standardization, RBF grid range) should
+        # describe the states of the demonstrations the policy imitates, not
+        # those of rejected ones (random rollouts can outnumber the expert's
+        # states), so it is refitted on the trusted demonstrations and the
+        # problem solved again until the trusted set repeats.
+        trusted = np.ones(len(demos), dtype=bool)
+        fitted, solves = None, 0
+        while solves < MAX_SOLVES:
+            states = stack_observations([demos[i] for i in np.flatnonzero(trusted)])
+            refitted = feature_map.fit(states)
+            if refitted is fitted:  # a map that does not depend on the data
+                break
+            fitted = refitted
+            data = stack_demos(demos, fitted, n_actions)
+            if mass is None:
+                solution = solve_auto(data, settings, seed=seed)
+            else:
+                solution = solve_top_m(data, mass, settings, seed=seed)
+            solves += 1
+            if np.array_equal(solution.weights > 0, trusted):
+                break
+            trusted = solution.weights > 0
         m = solution.mass
+        policy_fit = WeightedMaxEnt(data, solution.weights / m, options.l2).solve(
+            solution.params, tol=options.tol, max_iter=options.max_iter
+        )
         diagnostics = {
             "M": m,
             "M_option": options.M,
@@ -176,9 +212,11 @@ class RMENT(Learner):
             "unconverged": solution.unconverged,
             "n_transitions": int(len(data.actions)),
             "n_features": data.n_features,
+            "solves": solves,
+            "policy_iterations": policy_fit.iterations,
         }
         return FitResult(
-            policy=LogLinearPolicy(fitted, solution.params, seed),
+            policy=LogLinearPolicy(fitted, policy_fit.params, seed),
             weights=solution.weights / m,
             diagnostics=diagnostics,
         )
