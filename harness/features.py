@@ -36,6 +36,15 @@ class FeatureMap(abc.ABC):
     def n_features(self) -> int:
         """Number of state features (only defined once fitted for data-driven maps)."""
 
+    def coarsened(self) -> FeatureMap:
+        """Return an unfitted, smoother map of the same family (default: this map).
+
+        Learners that judge demonstrations (RM-ENT's choice of weights) use it:
+        a policy over very local features can fit a wrong demonstration in the
+        states only it visits, while a smoother one must agree with the others.
+        """
+        return self
+
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         """Return the features of ``observations`` (see :meth:`transform`)."""
         return self.transform(observations)
@@ -144,6 +153,12 @@ class RBFFeatures(FeatureMap):
         if self.bias:
             phi = np.concatenate([phi, np.ones((len(phi), 1))], axis=1)
         return phi
+
+    def coarsened(self) -> RBFFeatures:
+        """Half the centres per dimension, each 1.5x as wide relative to the spacing."""
+        return RBFFeatures(
+            per_dim=max(2, self.per_dim // 2), width=1.5 * self.width, bias=self.bias
+        )
 
     @property
     def n_features(self) -> int:

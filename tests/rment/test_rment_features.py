@@ -35,3 +35,10 @@ def test_fourier_features_are_reproducible_from_their_seed() -> None:
     np.testing.assert_array_equal(first, again)
     assert not np.allclose(first, other)
     assert first.shape == (40, 9)
+
+
+def test_coarsened_maps_are_smoother_members_of_the_same_family() -> None:
+    assert RBFFeatures().coarsened() == RBFFeatures(per_dim=7, width=1.5)
+    assert RBFFeatures(per_dim=3).coarsened() == RBFFeatures(per_dim=2, width=1.5)
+    fourier = FourierFeatures()
+    assert fourier.coarsened() is fourier

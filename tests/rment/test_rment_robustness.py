@@ -41,4 +41,9 @@ def test_corrupted_demonstrations_get_weight_zero_and_the_expert_return_holds(
     np.testing.assert_array_equal(result.weights[demos.corrupted], 0.0)
     np.testing.assert_allclose(result.weights[~demos.corrupted], 0.1)
     assert result.diagnostics["M"] == 10.0
+    if env == "mountaincar":  # weights chosen on the 7 x 7 grid, the policy on 15 x 15
+        assert (result.diagnostics["n_select_features"], result.diagnostics["n_features"]) == (
+            50,
+            226,
+        )
     assert evaluate(result.policy, spec, episodes=50, seed=0).normalized >= 0.95

@@ -55,7 +55,11 @@ Failure modes
 * Features that memorize. With one feature per state (the grid world's
   one-hot map), a random walk's actions at states nobody else visits are fit
   exactly, so it beats chance in-sample. Give ``M`` explicitly, or use
-  features that generalize across states.
+  features that generalize across states. Milder, the same happens with
+  very local features: on MountainCar's 15 x 15 RBF grid two flipped
+  demonstrations can outvote the one clean demonstration of a region, which
+  is why the learner chooses weights with a coarser map
+  (``FeatureMap.coarsened``) and a larger L2 than it imitates with.
 * Nearly random experts. When the expert's own actions are close to uniform
   given the features (too coarse features, a very stochastic expert),
   clean demonstrations barely beat chance and some may be dropped.

@@ -10,6 +10,13 @@ demonstrations are the ones the policy explains best:
 
 with ``c_d`` demonstration ``d``'s average log-likelihood. The features are
 ``f(s, a) = phi(s) ⊗ e_a`` with the task's state feature map ``phi``.
+
+Choosing the weights and imitating ask different things of the policy, so
+the weights are chosen with a smoother one (``phi.coarsened()`` and a larger
+L2: it cannot fit a wrong demonstration in the states only it visits) and the
+final policy is then fitted at those weights with ``phi`` and a small L2 (it
+must be precise). Both feature maps are fitted to the trusted demonstrations'
+states, refitted when the trusted set changes.
 :mod:`rment_plugin.solver` solves the problem (convex L-BFGS inner fits,
 exact top-M weight steps, restarts, exact enumeration for small cases);
 :mod:`rment_plugin.auto_m` chooses ``M`` when the user does not give it.
@@ -24,6 +31,7 @@ from typing import TYPE_CHECKING
 
 import gymnasium as gym
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from harness.features import FeatureMap
 from harness.learner import FitResult, Learner
@@ -33,7 +41,7 @@ from rment_plugin.auto_m import solve_auto
 from rment_plugin.data import stack_demos, stack_observations
 from rment_plugin.likelihood import WeightedMaxEnt
 from rment_plugin.policy import LogLinearPolicy
-from rment_plugin.solver import SearchSettings, solve_top_m
+from rment_plugin.solver import BLAS_THREADS, SearchSettings, solve_top_m
 
 if TYPE_CHECKING:
     from imitation.data.types import Trajectory
@@ -68,8 +76,13 @@ class RMENTOptions:
         tol: L-BFGS tolerance on the relative decrease and the gradient.
         max_iter: Most L-BFGS iterations per inner fit.
         max_rounds: Most alternation rounds per start.
-        features: State feature map ``phi`` (unfitted); ``None`` uses the
-            task's default. Settable from Python, not from ``--opt``.
+        features: State feature map ``phi`` of the policy (unfitted); ``None``
+            uses the task's default. Settable from Python, not from ``--opt``.
+        select_features: Feature map of the fits that choose the weights;
+            ``None`` uses ``features.coarsened()`` (for the same reason as
+            ``select_l2``: with the 15 x 15 RBF grid a pair of flipped
+            MountainCar demonstrations can outvote one clean one locally; with
+            the 7 x 7 grid they cannot). Settable from Python only.
 
     """
 
@@ -82,6 +95,7 @@ class RMENTOptions:
     max_iter: int = 1000
     max_rounds: int = 50
     features: FeatureMap | None = None
+    select_features: FeatureMap | None = None
 
     def __post_init__(self) -> None:
         m = self.M
@@ -142,9 +156,11 @@ class RMENT(Learner):
     chosen or given), ``M_option``, ``objective``, ``method`` (``enumeration``
     or ``alternation``), ``starts`` and ``screened_out`` (restarts tried and
     dropped after screening), ``rounds``, ``inner_fits``, ``iterations``
-    (L-BFGS, over all fits), ``unconverged``, ``n_transitions``, ``n_features``
-    and ``solves`` (how often the problem was solved while the feature map was
-    refitted to the trusted demonstrations, at most ``MAX_SOLVES``).
+    (L-BFGS, over all fits), ``unconverged``, ``n_transitions``,
+    ``n_select_features`` and ``n_features`` (of the two feature maps),
+    ``solves`` (how often the weights were chosen while the feature maps were
+    refitted to the trusted demonstrations, at most ``MAX_SOLVES``), and
+    ``policy_iterations`` and ``policy_converged`` of the final policy fit.
     """
 
     Options = RMENTOptions
@@ -171,16 +187,20 @@ class RMENT(Learner):
             exact_limit=options.exact_limit,
         )
         mass = options.trusted_mass(len(demos))
-        # A data-driven feature map (standardization, RBF grid range) should
+        select_map = (
+            options.select_features
+            if options.select_features is not None
+            else feature_map.coarsened()
+        )
+        # Data-driven feature maps (standardization, RBF grid range) should
         # describe the states of the demonstrations the policy imitates, not
         # those of rejected ones (random rollouts can outnumber the expert's
-        # states), so it is refitted on the trusted demonstrations and the
-        # problem solved again until the trusted set repeats.
+        # states), so they are refitted on the trusted demonstrations and the
+        # weights chosen again until the trusted set repeats.
         trusted = np.ones(len(demos), dtype=bool)
         fitted, solves = None, 0
         while solves < MAX_SOLVES:
-            states = stack_observations([demos[i] for i in np.flatnonzero(trusted)])
-            refitted = feature_map.fit(states)
+            refitted = select_map.fit(stack_observations(_subset(demos, trusted)))
             if refitted is fitted:  # a map that does not depend on the data
                 break
             fitted = refitted
@@ -194,9 +214,14 @@ class RMENT(Learner):
                 break
             trusted = solution.weights > 0
         m = solution.mass
-        policy_fit = WeightedMaxEnt(data, solution.weights / m, options.l2).solve(
-            solution.params, tol=options.tol, max_iter=options.max_iter
-        )
+        # The policy: the task's (finer) features, fitted to the trusted states,
+        # and the small L2, at the chosen weights.
+        policy_map = feature_map.fit(stack_observations(_subset(demos, solution.weights > 0)))
+        policy_data = stack_demos(demos, policy_map, n_actions)
+        with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+            policy_fit = WeightedMaxEnt(policy_data, solution.weights / m, options.l2).solve(
+                None, tol=options.tol, max_iter=options.max_iter
+            )
         diagnostics = {
             "M": m,
             "M_option": options.M,
@@ -211,12 +236,18 @@ class RMENT(Learner):
             "iterations": solution.iterations,
             "unconverged": solution.unconverged,
             "n_transitions": int(len(data.actions)),
-            "n_features": data.n_features,
+            "n_select_features": data.n_features,
+            "n_features": policy_data.n_features,
             "solves": solves,
             "policy_iterations": policy_fit.iterations,
+            "policy_converged": policy_fit.converged,
         }
         return FitResult(
-            policy=LogLinearPolicy(fitted, policy_fit.params, seed),
+            policy=LogLinearPolicy(policy_map, policy_fit.params, seed),
             weights=solution.weights / m,
             diagnostics=diagnostics,
         )
+
+
+def _subset(demos: Sequence[Trajectory], keep: np.ndarray) -> list[Trajectory]:
+    return [demos[i] for i in np.flatnonzero(keep)]

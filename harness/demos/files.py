@@ -1,20 +1,6 @@
-"""Demonstration datasets: sampling them from a policy, and their files on disk.
+"""Demonstration dataset directories: atomic writing, and loading that validates.
 
-Sampling. :func:`rollouts` runs any policy with the stable-baselines3
-``predict`` convention in a registered environment; :func:`generate` samples
-the environment's expert. Episode ``i`` starts from ``env.reset(seed=s_i)``
-with ``s_i = episode_seeds(seed, n)[i]``, and every environment here is a
-deterministic function of its reset seed and the actions, so each trajectory
-can be replayed (:func:`replay`) from its seed and actions alone. The seeds are
-drawn sequentially, so the first ``k`` episodes of ``n`` are the same for every
-``n >= k``.
-
-Trajectory conventions: imitation ``TrajectoryWithRew`` with observations
-``(T + 1, *obs_shape)``, actions ``(T, *act_shape)``, float64 rewards ``(T,)``,
-no infos, and ``terminal`` true when the episode ended in a terminal state of
-the MDP and false when the time limit cut it.
-
-Files. A dataset directory holds::
+A dataset directory holds::
 
     DIR/trajectories/   imitation's ``serialize.save`` format (HuggingFace datasets)
     DIR/meta.json       env, seed, corrupted labels, sources, info, harness version,
@@ -50,7 +36,6 @@ if TYPE_CHECKING:
     from imitation.data.types import TrajectoryWithRew
 
     from harness.envs.spec import EnvSpec
-    from harness.learner import Policy
 
 #: ``format`` field of ``meta.json``; bump the version on incompatible changes.
 FORMAT = "robust-il-harness/demonstrations"
@@ -86,135 +71,6 @@ class DatasetError(ValueError):
         if field is not None:
             where.append(f"field '{field}'")
         super().__init__(f"{': '.join(where)}: {problem}")
-
-
-# --------------------------------------------------------------------------- sampling
-
-
-def episode_seeds(seed: int, n: int) -> list[int]:
-    """Return the reset seeds of the ``n`` episodes sampled with ``seed``."""
-    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
-    return [int(s) for s in rng.integers(0, 2**31, size=n)]
-
-
-def policy_seed(seed: int) -> int:
-    """Return the seed handed to the expert factory when sampling with ``seed``."""
-    return int(np.random.SeedSequence(seed).spawn(2)[0].generate_state(1)[0])
-
-
-def _episode(
-    env: gym.Env, policy: Policy, reset_seed: int, deterministic: bool, max_steps: int | None = None
-) -> TrajectoryWithRew:
-    from imitation.data.types import TrajectoryWithRew
-
-    obs, _ = env.reset(seed=reset_seed)
-    observations, actions, rewards = [obs], [], []
-    state, episode_start = None, np.ones(1, dtype=bool)
-    terminated = truncated = False
-    while not (terminated or truncated) and (max_steps is None or len(actions) < max_steps):
-        action, state = policy.predict(
-            np.asarray(obs)[None],
-            state=state,
-            episode_start=episode_start,
-            deterministic=deterministic,
-        )
-        episode_start = np.zeros(1, dtype=bool)
-        action = np.asarray(action)[0]
-        obs, reward, terminated, truncated, _ = env.step(action)
-        observations.append(obs)
-        actions.append(action)
-        rewards.append(reward)
-    return TrajectoryWithRew(
-        obs=np.asarray(observations),
-        acts=np.asarray(actions),
-        infos=None,
-        terminal=bool(terminated),
-        rews=np.asarray(rewards, dtype=np.float64),
-    )
-
-
-def rollouts(
-    spec: EnvSpec, policy: Policy, n: int, *, seed: int, deterministic: bool = False
-) -> list[TrajectoryWithRew]:
-    """Run ``policy`` for ``n`` episodes of ``spec``'s environment.
-
-    Works for any spec whose ``make_env`` returns an environment with the
-    Gymnasium API, and any policy with the stable-baselines3 ``predict``
-    convention. The policy's own randomness is its business (seed it).
-
-    Args:
-        spec: The environment.
-        policy: The policy, called on batches of one observation.
-        n: Number of episodes.
-        seed: Seed of the episodes' reset seeds (see :func:`episode_seeds`).
-        deterministic: Passed to ``predict``: greedy actions when true.
-
-    Returns:
-        One trajectory per episode, in order.
-
-    """
-    env = spec.make_env()
-    try:
-        return [_episode(env, policy, s, deterministic) for s in episode_seeds(seed, n)]
-    finally:
-        env.close()
-
-
-def generate(spec: EnvSpec, n: int, *, seed: int, deterministic: bool = False) -> Demonstrations:
-    """Sample ``n`` expert demonstrations of ``spec``, reproducibly.
-
-    The expert is ``spec.load_expert(policy_seed(seed))``; actions are sampled
-    from its stochastic policy unless ``deterministic``. ``info`` records the
-    episodes' reset seeds under ``"episode_seeds"``. Specs of another ``kind``
-    (multi-agent) provide their own ``generate`` method, which this calls.
-
-    Args:
-        spec: The environment.
-        n: Number of demonstrations.
-        seed: Seed of everything random: the expert's sampling and the resets.
-        deterministic: Greedy expert actions instead of sampled ones.
-
-    """
-    if spec.kind != "gymnasium":
-        # Multi-agent specs sample joint episodes themselves, seeded the same way.
-        return spec.generate(n, seed=seed, deterministic=deterministic)
-    if n < 1:
-        raise ValueError(f"Need at least one demonstration, got n={n}.")
-    expert = spec.load_expert(policy_seed(seed))
-    trajectories = rollouts(spec, expert, n, seed=seed, deterministic=deterministic)
-    info = {
-        "policy": "expert",
-        "deterministic": deterministic,
-        "episode_seeds": episode_seeds(seed, n),
-    }
-    return Demonstrations(
-        tuple(trajectories), np.zeros(n, dtype=bool), spec.name, seed, ("expert",) * n, info
-    )
-
-
-class _Scripted:
-    """A policy that plays a fixed action sequence."""
-
-    def __init__(self, actions: np.ndarray) -> None:
-        self._actions = iter(np.asarray(actions))
-
-    def predict(self, observation, state=None, episode_start=None, deterministic=False):
-        return np.asarray([next(self._actions)]), state
-
-
-def replay(spec: EnvSpec, actions: np.ndarray, reset_seed: int) -> TrajectoryWithRew:
-    """Replay ``actions`` from ``env.reset(seed=reset_seed)`` and return the trajectory.
-
-    Stops when the episode ends or the actions run out, whichever is first.
-    """
-    env = spec.make_env()
-    try:
-        return _episode(env, _Scripted(actions), reset_seed, True, max_steps=len(actions))
-    finally:
-        env.close()
-
-
-# --------------------------------------------------------------------------- files
 
 
 @contextlib.contextmanager
@@ -385,9 +241,7 @@ def _blamed_field(exc: Exception) -> str | None:
     return next((f for start, f in _IMITATION_ERRORS.items() if message.startswith(start)), None)
 
 
-def _read_trajectories(
-    where: Path, dtypes: dict[str, str] | None = None
-) -> list[TrajectoryWithRew]:
+def read_trajectories(where: Path, dtypes: dict[str, str] | None = None) -> list[TrajectoryWithRew]:
     """Read an imitation trajectory file or directory into plain ``TrajectoryWithRew`` objects."""
     import datasets
     import jsonpickle
@@ -575,7 +429,7 @@ def load(path: Path | str, spec: EnvSpec | None = None) -> Demonstrations:
             meta_path, f"holds demonstrations of '{meta['env']}', not '{spec.name}'.", field="env"
         )
     where = path / TRAJECTORIES_DIR
-    trajectories = _read_trajectories(where, meta["dtypes"])
+    trajectories = read_trajectories(where, meta["dtypes"])
     for key in ("corrupted", "sources"):
         if len(meta[key]) != len(trajectories):
             raise DatasetError(
@@ -598,91 +452,4 @@ def load(path: Path | str, spec: EnvSpec | None = None) -> Demonstrations:
         meta["seed"],
         tuple(meta["sources"]),
         meta["info"],
-    )
-
-
-# --------------------------------------------------------------------------- imports
-
-
-def from_imitation(path: Path | str, spec: EnvSpec) -> Demonstrations:
-    """Import demonstrations that imitation's ``serialize.save`` wrote (any of its formats).
-
-    The trajectories are validated against ``spec`` and taken as clean expert
-    data; ``info`` records where they came from.
-
-    Raises:
-        DatasetError: The data cannot be read, lacks rewards or does not fit ``spec``.
-
-    """
-    path = Path(path)
-    if not path.exists():
-        raise DatasetError(path, "does not exist.")
-    trajectories = _read_trajectories(path)
-    validate(trajectories, path, spec)
-    info = {"imported_from": "imitation", "path": str(path)}
-    n = len(trajectories)
-    return Demonstrations(
-        tuple(trajectories), np.zeros(n, dtype=bool), spec.name, None, ("expert",) * n, info
-    )
-
-
-def from_minari(dataset: str | Path, spec: EnvSpec) -> Demonstrations:
-    """Import a Minari dataset, by local dataset id or by the path of its directory.
-
-    Needs ``minari`` 0.4.x (the last series for Gymnasium 0.29); nothing is
-    downloaded. Episode reset seeds that Minari recorded are kept in
-    ``info["episode_seeds"]``.
-
-    Raises:
-        DatasetError: The dataset cannot be found or read, is of another
-            environment, or does not fit ``spec``.
-        ModuleNotFoundError: Minari is not installed.
-
-    """
-    from imitation.data.types import TrajectoryWithRew
-
-    try:
-        import minari
-    except ModuleNotFoundError as exc:
-        raise ModuleNotFoundError(
-            "Importing Minari datasets needs minari 0.4.x: pip install 'minari==0.4.3'."
-        ) from exc
-    location = Path(dataset)
-    try:
-        if location.exists():
-            data = location / "data" if (location / "data").is_dir() else location
-            source = minari.MinariDataset(data)
-        else:
-            source = minari.load_dataset(str(dataset), download=False)
-    except Exception as exc:  # minari raises FileNotFoundError, KeyError, OSError (h5py)...
-        raise DatasetError(location, f"cannot be opened as a Minari dataset ({exc}).") from exc
-    gym_id = spec.gym_id.rpartition(":")[2]
-    if source.env_spec is not None and source.env_spec.id != gym_id:
-        raise DatasetError(
-            location, f"was recorded in {source.env_spec.id}, not {gym_id}.", field="env_spec"
-        )
-    trajectories, seeds = [], []
-    for i, episode in enumerate(source.iterate_episodes()):
-        try:
-            trajectories.append(
-                TrajectoryWithRew(
-                    obs=np.asarray(episode.observations),
-                    acts=np.asarray(episode.actions),
-                    infos=None,
-                    terminal=bool(np.asarray(episode.terminations)[-1])
-                    if episode.total_timesteps
-                    else False,
-                    rews=np.asarray(episode.rewards, dtype=np.float64),
-                )
-            )
-        except ValueError as exc:
-            raise DatasetError(location, str(exc), trajectory=i) from exc
-        seeds.append(episode.seed)
-    validate(trajectories, location, spec)
-    info: dict[str, Any] = {"imported_from": "minari", "dataset_id": source.spec.dataset_id}
-    if all(s is not None for s in seeds):
-        info["episode_seeds"] = [int(s) for s in seeds]
-    n = len(trajectories)
-    return Demonstrations(
-        tuple(trajectories), np.zeros(n, dtype=bool), spec.name, None, ("expert",) * n, info
     )
