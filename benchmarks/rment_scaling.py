@@ -100,10 +100,12 @@ def main(argv: list[str] | None = None) -> int:
         n = sum(len(t.acts) for t in demos)
         result = plugins.make_learner("rment").fit(demos, spec.task(), seed=args.seed)
         d = result.diagnostics
-        rows.append((n, len(demos), result.fit_seconds, d["iterations"], d["M"], d["inner_fits"]))
+        # L-BFGS iterations of the weight search and of the final policy fit.
+        iterations = d["iterations"] + d["policy_iterations"]
+        rows.append((n, len(demos), result.fit_seconds, iterations, d["M"], d["inner_fits"]))
         print(
             f"{n} transitions, {len(demos)} demos: {result.fit_seconds:.2f} s, "
-            f"{d['iterations']} L-BFGS iterations, M {d['M']:.0f}",
+            f"{iterations} L-BFGS iterations, M {d['M']:.0f}",
             flush=True,
         )
 

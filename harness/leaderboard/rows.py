@@ -19,61 +19,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from harness.sweep.row import COLUMN_NAMES, JSON_COLUMNS
+from harness.sweep.row import COLUMNS as STORE_COLUMNS
+
+# The store's schema is the one source of the column names and their types.
+_DOCUMENTED = COLUMN_NAMES[: COLUMN_NAMES.index("traceback") + 1]
 #: The columns of a results-store row, in store order.
-COLUMNS = (
-    "job_key",
-    "suite",
-    "env",
-    "learner",
-    "learner_options",
-    "corruption",
-    "corruption_options",
-    "n_clean",
-    "n_corrupted",
-    "share",
-    "seed",
-    "status",
-    "mean_return",
-    "normalized_return",
-    "episode_returns",
-    "fit_seconds",
-    "env_steps",
-    "weights",
-    "corrupted_labels",
-    "precision",
-    "recall",
-    "auroc",
-    "diagnostics",
-    "harness_version",
-    "learner_distribution",
-    "learner_version",
-    "versions",
-    "started_at",
-    "finished_at",
-    "traceback",
-)
-_INT = ("n_clean", "n_corrupted", "seed", "env_steps", "eval_episodes", "env_step_budget")
-_FLOAT = (
-    "share",
-    "mean_return",
-    "normalized_return",
-    "fit_seconds",
-    "precision",
-    "recall",
-    "auroc",
-)
-_JSON = (
-    "learner_options",
-    "corruption_options",
-    "episode_returns",
-    "weights",
-    "corrupted_labels",
-    "diagnostics",
-    "versions",
-    "timings",
-)
+COLUMNS = _DOCUMENTED
 #: Columns the sweep runner adds beyond the documented ones; read when present.
-OPTIONAL_COLUMNS = ("label", "eval_episodes", "env_step_budget", "timings")
+OPTIONAL_COLUMNS = COLUMN_NAMES[len(_DOCUMENTED) :]
+_INT = frozenset(name for name, kind in STORE_COLUMNS if kind == "INTEGER")
+_FLOAT = frozenset(name for name, kind in STORE_COLUMNS if kind == "REAL")
+_JSON = JSON_COLUMNS
 #: Columns a leaderboard cannot do without.
 REQUIRED = ("job_key", "suite", "env", "learner", "corruption", "n_clean", "n_corrupted", "seed")
 

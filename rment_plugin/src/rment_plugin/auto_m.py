@@ -47,11 +47,11 @@ Failure modes
   ones by the expert's, and pooling the two groups explains neither, so the
   rule keeps one group: the larger, and at exactly 50% whichever fits
   marginally better. No likelihood criterion can tell the groups apart then;
-  the result is the expert or the anti-expert. Measured with 10 + 10 over
-  seeds 0-4 (``benchmarks/rment_robustness.py``): Acrobot kept the clean
-  group twice and the flipped one three times; MountainCar once, twice, and
-  twice a mixture (M = 15 and 17) that its flexible RBF policy fits by
-  telling the two groups' regions of the state space apart.
+  the result is the expert or the anti-expert. The harness's action-flip
+  at k = 10 relabels exactly the 10 clean demonstrations, so the two groups
+  mirror each other and their objectives are equal up to round-off: over
+  seeds 0-4 (``benchmarks/rment_robustness.py``) the rule kept one whole
+  group (M = 10) every time, the flipped one in 8 of the 10 (env, seed) pairs.
 * Features that memorize. With one feature per state (the grid world's
   one-hot map), a random walk's actions at states nobody else visits are fit
   exactly, so it beats chance in-sample. Give ``M`` explicitly, or use
