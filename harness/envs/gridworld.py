@@ -12,10 +12,14 @@ Importing this module registers the environment with Gymnasium as
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
+
+if TYPE_CHECKING:  # imitation imports torch; keep this module light.
+    from imitation.data.types import TrajectoryWithRew
 
 SIZE = 5
 N_STATES = SIZE * SIZE
@@ -107,6 +111,58 @@ class GridExpert:
         # Sample uniformly among each row's optimal actions.
         scores = self._rng.random(masks.shape) * masks
         return scores.argmax(axis=1), state
+
+
+def trajectory(actions: Sequence[int]) -> TrajectoryWithRew:
+    """Return the trajectory ``actions`` make from the start cell (walls block, -1 a step)."""
+    from imitation.data.types import TrajectoryWithRew
+
+    cells = [START]
+    for action in actions:
+        cells.append(step_state(cells[-1], action))
+    return TrajectoryWithRew(
+        obs=np.array(cells),
+        acts=np.array(actions),
+        infos=None,
+        terminal=cells[-1] == GOAL,
+        rews=-np.ones(len(actions)),
+    )
+
+
+def random_walk(rng: np.random.Generator, steps: int = 25) -> TrajectoryWithRew:
+    """Return uniformly random moves from the start for ``steps`` steps, or until the goal."""
+    actions: list[int] = []
+    cell = START
+    for _ in range(steps):
+        action = int(rng.integers(N_ACTIONS))
+        actions.append(action)
+        cell = step_state(cell, action)
+        if cell == GOAL:
+            break
+    return trajectory(actions)
+
+
+def paper_paths() -> dict[str, TrajectoryWithRew]:
+    """Return the demonstration kinds of the paper's Fig. 1, built by hand.
+
+    ``correct_1`` runs along the bottom row and up the right column,
+    ``correct_2`` up the left column and along the top row (two different
+    optimal 8-step paths); ``adversarial`` runs to the bottom-right corner and
+    back, never approaching the goal.
+    """
+    up, right, left = 0, 1, 3
+    return {
+        "correct_1": trajectory([right] * 4 + [up] * 4),
+        "correct_2": trajectory([up] * 4 + [right] * 4),
+        "adversarial": trajectory([right] * 4 + [left] * 4),
+    }
+
+
+def greedy_accuracy(policy: Any) -> float:
+    """Return the share of the 24 non-goal cells where ``policy``'s greedy action is optimal."""
+    cells = np.array([cell for cell in range(N_STATES) if cell != GOAL])
+    actions, _ = policy.predict(cells, deterministic=True)
+    return float(optimal_actions()[cells, np.asarray(actions)].mean())
 
 
 def load_expert(spec: Any, seed: int) -> GridExpert:

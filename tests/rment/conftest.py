@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -11,34 +11,6 @@ from imitation.data.types import TrajectoryWithRew
 from harness.envs import gridworld
 from rment_plugin.data import StackedDemos
 
-UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
-
-
-def grid_trajectory(actions: Sequence[int]) -> TrajectoryWithRew:
-    """Roll ``actions`` out from the grid world's start cell (walls block, -1 per step)."""
-    cells = [gridworld.START]
-    for action in actions:
-        cells.append(gridworld.step_state(cells[-1], action))
-    return TrajectoryWithRew(
-        obs=np.array(cells),
-        acts=np.array(actions),
-        infos=None,
-        terminal=cells[-1] == gridworld.GOAL,
-        rews=-np.ones(len(actions)),
-    )
-
-
-def grid_random_walk(rng: np.random.Generator, steps: int = 25) -> TrajectoryWithRew:
-    """Uniformly random moves from the start for ``steps`` steps, or until the goal."""
-    actions: list[int] = []
-    cell = gridworld.START
-    for _ in range(steps):
-        action = int(rng.integers(gridworld.N_ACTIONS))
-        actions.append(action)
-        cell = gridworld.step_state(cell, action)
-        if cell == gridworld.GOAL:
-            break
-    return grid_trajectory(actions)
 
 
 @pytest.fixture(scope="session")
@@ -47,25 +19,15 @@ def grid_random_walks() -> Callable[[int, int], list[TrajectoryWithRew]]:
 
     def walks(seed: int, count: int = 3) -> list[TrajectoryWithRew]:
         rng = np.random.default_rng(seed)
-        return [grid_random_walk(rng) for _ in range(count)]
+        return [gridworld.random_walk(rng) for _ in range(count)]
 
     return walks
 
 
 @pytest.fixture(scope="session")
 def grid_paths() -> dict[str, TrajectoryWithRew]:
-    """The paper's Fig. 1 demonstration kinds, built by hand.
-
-    ``correct_1`` runs along the bottom row and up the right column,
-    ``correct_2`` up the left column and along the top row (two different
-    optimal 8-step paths); ``adversarial`` runs to the bottom-right corner and
-    back, never approaching the goal.
-    """
-    return {
-        "correct_1": grid_trajectory([RIGHT] * 4 + [UP] * 4),
-        "correct_2": grid_trajectory([UP] * 4 + [RIGHT] * 4),
-        "adversarial": grid_trajectory([RIGHT] * 4 + [LEFT] * 4),
-    }
+    """The paper's Fig. 1 demonstration kinds (:func:`harness.envs.gridworld.paper_paths`)."""
+    return gridworld.paper_paths()
 
 
 def random_instance(

@@ -17,12 +17,7 @@ import pytest
 from harness import plugins
 from harness.envs import gridworld
 
-NON_GOAL = np.array([cell for cell in range(gridworld.N_STATES) if cell != gridworld.GOAL])
-
-
-def accuracy(policy) -> float:
-    actions, _ = policy.predict(NON_GOAL, deterministic=True)
-    return float(gridworld.optimal_actions()[NON_GOAL, actions].mean())
+accuracy = gridworld.greedy_accuracy
 
 
 def fit(demos, m="2"):

@@ -1,0 +1,81 @@
+"""The RM-ENT paper's grid-world table (Appendix C), measured again (issues #4 and #7).
+
+Runs RM-ENT with the paper's M = 2 on its three demonstration sets, built as
+the table lists them: two correct paths; correct path 1 twice plus the
+adversarial path; correct path 2 twice plus three random walks (seed 0).
+Prints the weights (``w_d / M``) and the accuracy (share of the 24 non-goal
+cells whose greedy action is optimal) beside the paper's, and writes them as
+the JSON that ``harness leaderboard`` renders, and its Markdown beside it.
+
+Usage:
+    python benchmarks/rment_gridworld.py     # writes leaderboards/paper/gridworld_paper.json
+    python benchmarks/rment_gridworld.py --out other.json
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from harness import plugins
+from harness.envs import gridworld
+from harness.leaderboard import gridworld_paper
+from harness.leaderboard.gridworld_paper import PAPER
+
+# The paper's table: which correct path each experiment repeats, and what it adds.
+CASES = {
+    "correct": (["correct_1", "correct_2"], 0),
+    "adversarial": (["correct_1", "correct_1", "adversarial"], 0),
+    "random": (["correct_2", "correct_2"], 3),
+}
+
+
+def measure(seed: int = 0) -> list[dict]:
+    """Fit RM-ENT (M = 2) on each of the paper's cases; return the experiments' records."""
+    paths = gridworld.paper_paths()
+    task = plugins.get_env("gridworld").task()
+    rng = np.random.default_rng(seed)
+    experiments = []
+    for name, (kinds, n_random) in CASES.items():
+        demos = [paths[k] for k in kinds] + [gridworld.random_walk(rng) for _ in range(n_random)]
+        result = plugins.make_learner("rment", {"M": 2}).fit(demos, task, seed=seed)
+        experiments.append(
+            {
+                "name": name,
+                "demos": [k.split("_")[0] for k in kinds] + ["random"] * n_random,
+                "weights": [round(float(w), 6) for w in result.weights],
+                "accuracy": round(gridworld.greedy_accuracy(result.policy), 6),
+            }
+        )
+    return experiments
+
+
+def main() -> None:
+    """Measure, print and write the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("leaderboards/paper/gridworld_paper.json"))
+    parser.add_argument("--seed", type=int, default=0, help="seed of the random walks and the fit")
+    args = parser.parse_args()
+    experiments = measure(args.seed)
+    print(f"{'experiment':24} {'weights':30} {'accuracy':>9} {'paper':>6}")
+    for experiment in experiments:
+        paper = PAPER[experiment["name"]]
+        weights = ", ".join(f"{w:.2f}" for w in experiment["weights"])
+        print(f"{paper.title:24} {weights:30} {experiment['accuracy']:9.1%} {paper.accuracy:6.0%}")
+    document = {
+        "command": "python benchmarks/rment_gridworld.py",
+        "accuracy": "share of the 24 non-goal cells whose greedy action is optimal",
+        "experiments": experiments,
+    }
+    document = gridworld_paper.validate(document, str(args.out))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(gridworld_paper.to_json(document))
+    markdown = args.out.with_suffix(".md")
+    markdown.write_text(gridworld_paper.to_markdown(document))
+    print(f"Wrote {args.out} and {markdown}")
+
+
+if __name__ == "__main__":
+    main()
