@@ -12,7 +12,6 @@ from harness.envs import gridworld
 from rment_plugin.data import StackedDemos
 
 
-
 @pytest.fixture(scope="session")
 def grid_random_walks() -> Callable[[int, int], list[TrajectoryWithRew]]:
     """``walks(seed, count)``: ``count`` random walks drawn from ``seed``."""
