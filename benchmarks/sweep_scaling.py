@@ -29,6 +29,7 @@ import datetime
 import io
 import multiprocessing
 import os
+import statistics
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -55,6 +56,34 @@ def parse_args() -> argparse.Namespace:
 
 def when(stamp: str) -> float:
     return datetime.datetime.fromisoformat(stamp).timestamp()
+
+
+def _spin(n: int) -> int:
+    total = 0
+    for i in range(n):
+        total += i * i
+    return total
+
+
+def machine_ceiling(repeats: int = 5, n: int = 10_000_000) -> float:
+    """Median speed-up of two processes over one on pure CPU work: what the cores allow.
+
+    Shared or throttled virtual cores give less than 2x even for work with no
+    communication at all; the sweep's speed-up is judged against this.
+    """
+    ctx = multiprocessing.get_context("spawn")
+    ratios = []
+    with ProcessPoolExecutor(2, mp_context=ctx) as pool:
+        list(pool.map(_spin, [1000, 1000]))  # start both workers before timing
+        for _ in range(repeats):
+            start = time.perf_counter()
+            list(pool.map(_spin, [n], chunksize=1))
+            list(pool.map(_spin, [n], chunksize=1))
+            serial = time.perf_counter() - start
+            start = time.perf_counter()
+            list(pool.map(_spin, [n, n], chunksize=1))
+            ratios.append(serial / (time.perf_counter() - start))
+    return statistics.median(ratios)
 
 
 def measure(suite: dict, workers: int, folder: Path) -> dict:
@@ -124,6 +153,11 @@ def main() -> None:
     print(
         f"speed-up 2 vs 1 workers: wall {one['wall'] / two['wall']:.2f}x, "
         f"span {one['span'] / two['span']:.2f}x (target >= 1.8x)"
+    )
+    ceiling = machine_ceiling()
+    print(
+        f"machine ceiling (pure CPU work, 2 processes vs 1, median of 5): {ceiling:.2f}x; "
+        f"sweep span speed-up / ceiling: {one['span'] / two['span'] / ceiling:.2f}"
     )
     print(
         f"harness overhead per job (1 worker): {100 * one['overhead'] / one['mean_job']:.2f} % "
