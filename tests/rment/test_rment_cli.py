@@ -23,21 +23,13 @@ def grid_dir(tmp_path_factory, grid_paths):
     return demos_io.save(dataset, tmp_path_factory.mktemp("fit") / "grid")
 
 
+def fit_argv(grid_dir, *extra: str) -> list[str]:
+    """``harness fit rment`` on the grid dataset with the paper's M = 2."""
+    return ["fit", "rment", "--env", "gridworld", "--demos", str(grid_dir), "--opt", "M=2", *extra]
+
+
 def test_json_report_has_weights_detection_and_return(grid_dir, capsys) -> None:
-    argv = [
-        "fit",
-        "rment",
-        "--env",
-        "gridworld",
-        "--demos",
-        str(grid_dir),
-        "--opt",
-        "M=2",
-        "--eval-episodes",
-        "2",
-        "--json",
-    ]
-    assert main(argv) == 0
+    assert main(fit_argv(grid_dir, "--eval-episodes", "2", "--json")) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["weights"] == [0.5, 0.5, 0.0]
     assert (report["precision"], report["recall"], report["auroc"]) == (1.0, 1.0, 1.0)
@@ -49,19 +41,7 @@ def test_json_report_has_weights_detection_and_return(grid_dir, capsys) -> None:
 
 
 def test_table_report(grid_dir, capsys) -> None:
-    argv = [
-        "fit",
-        "rment",
-        "--env",
-        "gridworld",
-        "--demos",
-        str(grid_dir),
-        "--opt",
-        "M=2",
-        "--eval-episodes",
-        "0",
-    ]
-    assert main(argv) == 0
+    assert main(fit_argv(grid_dir, "--eval-episodes", "0")) == 0
     out = capsys.readouterr().out
     assert "adversarial" in out and "0.0000" in out
     assert "detection   precision 1.000  recall 1.000  AUROC 1.000" in out
