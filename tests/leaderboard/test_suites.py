@@ -28,9 +28,12 @@ def test_quick_is_two_envs_four_learners_three_levels_two_seeds() -> None:
 
 def test_paper_is_the_papers_grid() -> None:
     jobs = load_suite("paper").jobs()
-    assert len(jobs) == 1140
+    assert len(jobs) == 1425
     assert {j.env for j in jobs} == {"gridworld", "mountaincar", "acrobot"}
     assert {j.learner for j in jobs} == {"rment", "bc", "fem", "gtal"}
+    # RM-ENT as shipped (M from the data) and as the paper runs it (M given).
+    rment = {j.label: dict(j.learner_options) for j in jobs if j.learner == "rment"}
+    assert rment == {"rment": {}, "rment-m10": {"M": 10}}
     assert {j.corruption for j in jobs} == {"none", "action-flip", "random", "structured-adversary"}
     assert {j.n_clean for j in jobs} == {10}
     assert sorted({j.n_corrupted for j in jobs}) == [0, 2, 4, 6, 8, 10, 15]
