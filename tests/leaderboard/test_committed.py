@@ -16,8 +16,12 @@ def _committed() -> list[Path]:
     return sorted(path.parent for path in LEADERBOARDS.glob(f"*/{report.ROWS_FILE}"))
 
 
-def test_the_quick_leaderboard_is_committed() -> None:
-    assert LEADERBOARDS / "quick" in _committed()
+def test_the_quick_and_paper_leaderboards_are_committed() -> None:
+    committed = _committed()
+    assert LEADERBOARDS / "quick" in committed
+    assert LEADERBOARDS / "paper" in committed
+    # The paper's grid-world table is rendered beside the paper leaderboard.
+    assert (LEADERBOARDS / "paper" / report.GRIDWORLD_FILE).is_file()
 
 
 @pytest.mark.parametrize("folder", _committed(), ids=lambda path: path.name)
