@@ -17,7 +17,7 @@ HELP = "Run a benchmark suite (default: quick) and write its leaderboard directo
 _EPILOG = """\
 examples:
   harness bench                      # quick suite -> leaderboards/quick/
-  harness bench --suite paper        # paper suite (about 3 hours on 2 cores)
+  harness bench --suite paper        # paper suite (about 2 hours on 2 cores)
   harness bench --suite my.toml --store results/my.sqlite --out leaderboards/my
 """
 

@@ -52,6 +52,16 @@ Failure modes
   mirror each other and their objectives are equal up to round-off: over
   seeds 0-4 (``benchmarks/rment_robustness.py``) the rule kept one whole
   group (M = 10) every time, the flipped one in 8 of the 10 (env, seed) pairs.
+* A coherent wrong policy rolled out in the environment (the harness's
+  ``structured-adversary``). Its demonstrations agree with each other and
+  visit states of their own, where the fitted policy learns their actions,
+  so they beat chance and are trusted. On the paper leaderboard
+  (``leaderboards/paper/``, 5 seeds) this costs ``M = "auto"`` most of its
+  return in MountainCar and Acrobot (robustness 0.59 and 0.44), while the
+  paper's problem with ``M = 10`` given drops them and keeps the expert's
+  return (0.98 and 0.99): pooling them with the clean demonstrations costs
+  likelihood where the two groups meet, which a fixed ``M`` sees and the
+  beat-chance test does not. Give ``M`` when such corruption is expected.
 * Features that memorize. With one feature per state (the grid world's
   one-hot map), a random walk's actions at states nobody else visits are fit
   exactly, so it beats chance in-sample. Give ``M`` explicitly, or use
