@@ -70,6 +70,26 @@ class Policy(Protocol):
         ...
 
 
+def sample_actions(probabilities: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Draw one action per row of ``probabilities`` by inverse-CDF sampling.
+
+    One uniform draw per row, so a policy's sampled actions are reproducible
+    from its generator's seed whatever the batch holds.
+
+    Args:
+        probabilities: ``pi(a | s)`` per row, shape ``(N, |A|)``; rows sum to 1.
+        rng: The policy's generator.
+
+    Returns:
+        The actions, shape ``(N,)``.
+
+    """
+    draws = rng.random((len(probabilities), 1))
+    actions = (probabilities.cumsum(axis=1) < draws).sum(axis=1)
+    # Rounding can leave a row's total just below a draw near 1.
+    return np.minimum(actions, probabilities.shape[1] - 1)
+
+
 @dataclass(frozen=True)
 class FitResult:
     """What a learner returns.

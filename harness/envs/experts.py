@@ -212,7 +212,10 @@ class SB3Expert:
         if deterministic:
             actions = logits.argmax(axis=1)
         else:
-            # Inverse-CDF sampling of softmax(logits) with the expert's generator.
+            # Inverse-CDF sampling of softmax(logits) with the expert's generator,
+            # on the unnormalized CDF: harness.learner.sample_actions normalizes
+            # first, which rounds differently and would change the committed
+            # demonstrations and results.
             weights = np.exp(logits - logits.max(axis=1, keepdims=True))
             cdf = weights.cumsum(axis=1)
             u = self._rng.random((len(cdf), 1)) * cdf[:, -1:]

@@ -25,6 +25,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+from harness.learner import sample_actions
 from harness.learners.transitions import encode_observations
 
 
@@ -183,7 +184,5 @@ class SoftmaxPolicy:
         if deterministic:
             actions = probs.argmax(axis=1)
         else:
-            # Inverse-CDF sampling; the clip guards against rounding at the top end.
-            u = self._rng.random((len(probs), 1))
-            actions = np.minimum((probs.cumsum(axis=1) < u).sum(axis=1), self.n_actions - 1)
+            actions = sample_actions(probs, self._rng)
         return (actions[0] if single else actions), state

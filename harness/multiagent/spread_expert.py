@@ -23,6 +23,8 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from harness.learner import sample_actions
+
 #: MPE's world step, velocity damping and action force (``sensitivity``) for unit mass.
 DT, DAMPING, FORCE = 0.1, 0.25, 5.0
 #: The velocity change of each discrete action: stay, left, right, down, up.
@@ -116,10 +118,7 @@ class _Steering(abc.ABC):
         logits = (scores - scores.max(axis=1, keepdims=True)) / self.temperature
         probabilities = np.exp(logits)
         probabilities /= probabilities.sum(axis=1, keepdims=True)
-        # Inverse-CDF sampling: one uniform draw per row keeps the stream reproducible.
-        draws = self._rng.random((len(scores), 1))
-        actions = (probabilities.cumsum(axis=1) < draws).sum(axis=1)
-        return np.minimum(actions, scores.shape[1] - 1), state
+        return sample_actions(probabilities, self._rng), state
 
 
 class SpreadExpert(_Steering):

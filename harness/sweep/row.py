@@ -96,8 +96,12 @@ def to_json(value: Any) -> str:
 
 
 def finite_or_none(value: float | None) -> float | None:
-    """Return ``value`` as a float, or ``None`` for ``None`` and NaN (SQLite has no NaN)."""
-    if value is None or math.isnan(value):
+    """Return ``value`` as a float, or ``None`` for ``None``, NaN and infinities.
+
+    Stored rows and JSON reports hold no non-finite numbers: SQLite has no NaN
+    and JSON has neither.
+    """
+    if value is None or not math.isfinite(value):
         return None
     return float(value)
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any
 
 from harness.options import parse_assignments
+from harness.sweep.row import finite_or_none
 
 HELP = "Fit a registered learner on a demonstration dataset; print weights, detection and return."
 
@@ -58,11 +58,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def _finite(value: float | None) -> float | None:
-    """JSON has no NaN: undefined metrics become ``null``."""
-    return None if value is None or not math.isfinite(value) else float(value)
-
-
 def fit_and_evaluate(args: argparse.Namespace) -> dict[str, Any]:
     """Load the data, fit the learner, evaluate it and return the report as a dict.
 
@@ -108,15 +103,15 @@ def fit_and_evaluate(args: argparse.Namespace) -> dict[str, Any]:
     if result.weights is not None:
         detection = detection_metrics(result.weights, dataset.corrupted)
         report.update(
-            precision=_finite(detection.precision),
-            recall=_finite(detection.recall),
-            auroc=_finite(detection.auroc),
+            precision=finite_or_none(detection.precision),
+            recall=finite_or_none(detection.recall),
+            auroc=finite_or_none(detection.auroc),
         )
     if args.eval_episodes > 0:
         evaluation = evaluate(result.policy, spec, episodes=args.eval_episodes, seed=args.seed)
         report.update(
             mean_return=evaluation.mean,
-            normalized_return=_finite(evaluation.normalized),
+            normalized_return=finite_or_none(evaluation.normalized),
             episode_returns=evaluation.returns.tolist(),
         )
     return report

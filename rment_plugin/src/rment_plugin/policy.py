@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from harness.features import FeatureMap
+from harness.learner import sample_actions
 from rment_plugin.likelihood import log_policy, log_softmax
 
 #: Logits this close to the largest count as tied; the lowest action index wins.
@@ -62,8 +63,4 @@ class LogLinearPolicy:
         if deterministic:
             tied = logits >= logits.max(axis=1, keepdims=True) - TIE_TOLERANCE
             return tied.argmax(axis=1), state
-        probs = np.exp(log_softmax(logits))
-        # Inverse-CDF sampling, one uniform draw per row.
-        draws = self._rng.random((len(probs), 1))
-        actions = (probs.cumsum(axis=1) < draws).sum(axis=1)
-        return np.minimum(actions, self.n_actions - 1), state
+        return sample_actions(np.exp(log_softmax(logits)), self._rng), state
