@@ -8,10 +8,10 @@ environments are found through entry points and loaded on first use
 from harness.corruption import Corruption
 from harness.dataset import Demonstrations
 from harness.envs.spec import EnvSpec, ReferenceReturns
-from harness.learner import FitResult, Learner, Policy
+from harness.learner import FitResult, Learner
+from harness.policy import Policy
 from harness.task import Task
-
-__version__ = "0.1.0"
+from harness.version import __version__
 
 __all__ = [
     "Corruption",

@@ -20,15 +20,16 @@ corruption only says how it makes wrong demonstrations (:meth:`Corruption._corru
 * A corruption that relabels must change at least one action of every
   demonstration it labels as corrupted; :meth:`apply` checks it, so the labels
   are exact.
-* A multi-agent spec (``kind != "gymnasium"``) applies the corruption to whole
-  joint demonstrations itself (its ``corrupt`` method).
+* The environment decides how a corruption applies to its demonstrations
+  (:meth:`harness.envs.spec.EnvSpec.corrupt`): a single-agent spec calls
+  :meth:`Corruption.apply_to_trajectories`, a multi-agent spec applies it to
+  whole joint demonstrations.
 """
 
 from __future__ import annotations
 
 import abc
 import copy
-import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -36,12 +37,13 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from harness.dataset import Demonstrations
-from harness.envs.spec import EnvSpec
-from harness.learner import NoOptions
-from harness.options import build_options, options_as_dict
+from harness.options import NoOptions, build_options, options_as_dict
+from harness.seeding import derive_seed
 
 if TYPE_CHECKING:  # imitation imports torch; keep `import harness` light.
     from imitation.data.types import TrajectoryWithRew
+
+    from harness.envs.spec import EnvSpec
 
 #: ``info`` key of the per-trajectory reset seeds that replay each trajectory's states.
 EPISODE_SEEDS = "episode_seeds"
@@ -49,18 +51,6 @@ EPISODE_SEEDS = "episode_seeds"
 CORRUPTIONS = "corruptions"
 #: ``info`` key of the seed of the clean dataset a corrupted one was made from.
 CLEAN_SEED = "clean_seed"
-
-
-def derive_seed(seed: int, *tags: str) -> int:
-    """Return a 32-bit seed determined by ``seed`` and ``tags``, independent across tags.
-
-    Args:
-        seed: A non-negative integer seed.
-        tags: Names of the purpose the seed is for (``"targets"``, a corruption name).
-
-    """
-    words = [zlib.crc32(tag.encode()) for tag in tags]
-    return int(np.random.SeedSequence([seed, *words]).generate_state(1)[0])
 
 
 @dataclass(frozen=True)
@@ -138,10 +128,15 @@ class Corruption(abc.ABC):
                 demonstration unchanged.
 
         """
-        if spec.kind != "gymnasium":
-            # A multi-agent spec corrupts whole joint demonstrations itself, by
-            # calling this method on its single-agent centralized view.
-            return spec.corrupt(self, demos, count, seed=seed, replace=replace)
+        return spec.corrupt(self, demos, count, seed=seed, replace=replace)
+
+    def apply_to_trajectories(
+        self, demos: Demonstrations, spec: EnvSpec, count: int, *, seed: int, replace: bool = False
+    ) -> Demonstrations:
+        """Apply the corruption to single-agent trajectories (what :meth:`apply` does by default).
+
+        The arguments, result and errors are :meth:`apply`'s.
+        """
         _check_arguments(demos, spec, count, seed, replace)
         targets, originals, original_seeds = self._originals(demos, spec, count, seed, replace)
         made = self._corrupt(spec, originals, count, seed=derive_seed(seed, self.label))
@@ -193,9 +188,7 @@ class Corruption(abc.ABC):
 
     def _expert_demos(self, spec: EnvSpec, count: int, *, seed: int) -> Demonstrations:
         """Return ``count`` fresh expert demonstrations to relabel in add mode."""
-        from harness.demos import generate
-
-        return generate(spec, count, seed=seed)
+        return spec.generate(count, seed=seed)
 
     @abc.abstractmethod
     def _corrupt(

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from harness.envs.spec import EnvSpec
-from harness.learner import Policy
+if TYPE_CHECKING:
+    from harness.envs.spec import EnvSpec
+    from harness.policy import Policy
 
 
 @dataclass(frozen=True)
@@ -35,15 +37,24 @@ class Evaluation:
 def evaluate(
     policy: Policy, spec: EnvSpec, *, episodes: int, seed: int, deterministic: bool = True
 ) -> Evaluation:
-    """Run ``policy`` for ``episodes`` episodes with stable-baselines3's ``evaluate_policy``.
+    """Return the returns of ``policy`` over ``episodes`` episodes of ``spec``.
 
-    The environment is reset with ``seed`` once, so the same policy and seed
-    give the same returns. Actions are greedy unless ``deterministic`` is false.
-    A multi-agent spec (``kind != "gymnasium"``) evaluates itself: its
-    ``evaluate`` method runs ``policy`` for every agent and returns team returns.
+    The same policy and seed give the same returns; actions are greedy unless
+    ``deterministic`` is false. How an environment runs a policy is its own
+    business (:meth:`harness.envs.spec.EnvSpec.evaluate`: one agent by default,
+    the whole team for a multi-agent spec).
     """
-    if spec.kind != "gymnasium":
-        return spec.evaluate(policy, episodes=episodes, seed=seed, deterministic=deterministic)
+    return spec.evaluate(policy, episodes=episodes, seed=seed, deterministic=deterministic)
+
+
+def evaluate_single_agent(
+    policy: Policy, spec: EnvSpec, *, episodes: int, seed: int, deterministic: bool = True
+) -> Evaluation:
+    """Run ``policy`` in ``spec.make_env()`` with stable-baselines3's ``evaluate_policy``.
+
+    The environment is reset with ``seed`` once, then runs ``episodes``
+    consecutive episodes.
+    """
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv

@@ -33,61 +33,16 @@ import random
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Any, ClassVar, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from harness.options import build_options
+from harness.options import NoOptions, build_options
+from harness.policy import Policy
 from harness.task import Task
 
 if TYPE_CHECKING:  # imitation imports torch; keep `import harness` light.
     from imitation.data.types import Trajectory
-
-
-@runtime_checkable
-class Policy(Protocol):
-    """The stable-baselines3 prediction convention, so ``evaluate_policy`` accepts it."""
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: tuple[np.ndarray, ...] | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = False,
-    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """Return actions for a batch of observations ``(n_envs, *obs_shape)``.
-
-        Args:
-            observation: A batch of observations.
-            state: Recurrent state, ``None`` for feed-forward policies.
-            episode_start: Which batch entries start a new episode.
-            deterministic: Greedy actions when true, sampled actions otherwise.
-
-        Returns:
-            The actions, shape ``(n_envs, *action_shape)``, and the next state.
-
-        """
-        ...
-
-
-def sample_actions(probabilities: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Draw one action per row of ``probabilities`` by inverse-CDF sampling.
-
-    One uniform draw per row, so a policy's sampled actions are reproducible
-    from its generator's seed whatever the batch holds.
-
-    Args:
-        probabilities: ``pi(a | s)`` per row, shape ``(N, |A|)``; rows sum to 1.
-        rng: The policy's generator.
-
-    Returns:
-        The actions, shape ``(N,)``.
-
-    """
-    draws = rng.random((len(probabilities), 1))
-    actions = (probabilities.cumsum(axis=1) < draws).sum(axis=1)
-    # Rounding can leave a row's total just below a draw near 1.
-    return np.minimum(actions, probabilities.shape[1] - 1)
 
 
 @dataclass(frozen=True)
@@ -95,7 +50,7 @@ class FitResult:
     """What a learner returns.
 
     Attributes:
-        policy: The learned policy (see :class:`Policy`).
+        policy: The learned policy (see :class:`harness.policy.Policy`).
         env_steps: Environment steps the learner used while fitting (0 for
             learners that only read the demonstrations).
         weights: For learners that weight demonstrations: shape ``(D,)``, one
@@ -113,11 +68,6 @@ class FitResult:
     weights: np.ndarray | None = None
     diagnostics: Mapping[str, Any] = field(default_factory=dict)
     fit_seconds: float = 0.0
-
-
-@dataclass(frozen=True)
-class NoOptions:
-    """Options of a learner that has none."""
 
 
 class Learner(abc.ABC):

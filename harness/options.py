@@ -109,3 +109,8 @@ def build_options(cls: type[OptionsT], values: Mapping[str, Any] | None, *, owne
 def options_as_dict(options: Any) -> dict[str, Any]:
     """Return a JSON-friendly dict of an options dataclass (tuples become lists)."""
     return json.loads(json.dumps(dataclasses.asdict(options), default=str))
+
+
+@dataclass(frozen=True)
+class NoOptions:
+    """Options of a learner that has none."""

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.learner import sample_actions
-from harness.sweep.row import finite_or_none
+from harness.policy import sample_actions
+from harness.trial import finite_or_none
 
 
 def test_certain_rows_give_their_action() -> None:

@@ -31,7 +31,7 @@ from typing import ClassVar
 from harness.corruptions.base import RolloutCorruption, resolve_permutation
 from harness.corruptions.policies import PermutedPolicy
 from harness.envs.spec import EnvSpec
-from harness.learner import Policy
+from harness.policy import Policy
 
 #: Default adversary permutation of the environments where the reversal is a poor adversary.
 DEFAULT_PERMUTATIONS: Mapping[str, tuple[int, ...]] = {

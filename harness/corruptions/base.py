@@ -19,9 +19,10 @@ from typing import TYPE_CHECKING, ClassVar
 import gymnasium as gym
 import numpy as np
 
-from harness.corruption import Corrupted, Corruption, derive_seed
+from harness.corruption import Corrupted, Corruption
 from harness.envs.spec import EnvSpec
-from harness.learner import Policy
+from harness.policy import Policy
+from harness.seeding import derive_seed
 
 if TYPE_CHECKING:
     from imitation.data.types import TrajectoryWithRew

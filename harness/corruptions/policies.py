@@ -6,16 +6,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from harness.learner import Policy
+from harness.policy import Policy
 
 
-def _batch_size(observation: np.ndarray) -> int:
-    # A vectorized env gives (n_envs, *obs_shape); Discrete observations are (n_envs,).
-    observation = np.asarray(observation)
-    return 1 if observation.ndim == 0 else len(observation)
-
-
-class UniformPolicy:
+class UniformPolicy(Policy):
     """Uniformly random actions of a discrete action space, from a seeded generator.
 
     Args:
@@ -25,16 +19,19 @@ class UniformPolicy:
     """
 
     def __init__(self, n_actions: int, seed: int) -> None:
+        super().__init__(seed=seed)
         self.n_actions = n_actions
-        self._rng = np.random.default_rng(seed)
 
-    def predict(self, observation, state=None, episode_start=None, deterministic=False):
-        """Return one uniformly random action per observation, whatever ``deterministic`` says."""
-        actions = self._rng.integers(self.n_actions, size=_batch_size(observation))
-        return actions, state
+    def sample(self, observations: np.ndarray) -> np.ndarray:
+        """Return one uniformly random action per observation."""
+        return self.rng.integers(self.n_actions, size=len(observations))
+
+    def greedy(self, observations: np.ndarray) -> np.ndarray:
+        """Return random actions too: a random policy has no greedy action."""
+        return self.sample(observations)
 
 
-class PermutedPolicy:
+class PermutedPolicy(Policy):
     """Another policy with its actions mapped through a permutation: ``a -> permutation[a]``.
 
     Args:
@@ -45,16 +42,19 @@ class PermutedPolicy:
     """
 
     def __init__(self, policy: Policy, permutation: Sequence[int], greedy: bool = False) -> None:
+        super().__init__()
         self.policy = policy
         self.permutation = np.asarray(permutation, dtype=np.int64)
-        self.greedy = greedy
+        self.always_greedy = greedy
 
-    def predict(self, observation, state=None, episode_start=None, deterministic=False):
-        """Return the permuted actions of the wrapped policy."""
-        actions, state = self.policy.predict(
-            observation,
-            state=state,
-            episode_start=episode_start,
-            deterministic=deterministic or self.greedy,
-        )
-        return self.permutation[np.asarray(actions, dtype=np.int64)], state
+    def _permuted(self, observations: np.ndarray, deterministic: bool) -> np.ndarray:
+        actions, _ = self.policy.predict(observations, deterministic=deterministic)
+        return self.permutation[np.asarray(actions, dtype=np.int64)]
+
+    def greedy(self, observations: np.ndarray) -> np.ndarray:
+        """Return the permuted greedy actions of the wrapped policy."""
+        return self._permuted(observations, True)
+
+    def sample(self, observations: np.ndarray) -> np.ndarray:
+        """Return the permuted sampled (or, if ``greedy``, greedy) actions of the wrapped policy."""
+        return self._permuted(observations, self.always_greedy)

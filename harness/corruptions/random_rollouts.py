@@ -12,7 +12,7 @@ from typing import ClassVar
 from harness.corruptions.base import RolloutCorruption
 from harness.corruptions.policies import UniformPolicy
 from harness.envs.spec import EnvSpec
-from harness.learner import Policy
+from harness.policy import Policy
 
 
 class RandomRollouts(RolloutCorruption):

@@ -16,23 +16,13 @@ import gymnasium as gym
 import numpy as np
 
 from harness.dataset import Demonstrations
+from harness.policy import Policy
+from harness.seeding import episode_seeds, policy_seed
 
 if TYPE_CHECKING:
     from imitation.data.types import TrajectoryWithRew
 
     from harness.envs.spec import EnvSpec
-    from harness.learner import Policy
-
-
-def episode_seeds(seed: int, n: int) -> list[int]:
-    """Return the reset seeds of the ``n`` episodes sampled with ``seed``."""
-    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
-    return [int(s) for s in rng.integers(0, 2**31, size=n)]
-
-
-def policy_seed(seed: int) -> int:
-    """Return the seed handed to the expert factory when sampling with ``seed``."""
-    return int(np.random.SeedSequence(seed).spawn(2)[0].generate_state(1)[0])
 
 
 def _episode(
@@ -96,10 +86,8 @@ def rollouts(
 def generate(spec: EnvSpec, n: int, *, seed: int, deterministic: bool = False) -> Demonstrations:
     """Sample ``n`` expert demonstrations of ``spec``, reproducibly.
 
-    The expert is ``spec.load_expert(policy_seed(seed))``; actions are sampled
-    from its stochastic policy unless ``deterministic``. ``info`` records the
-    episodes' reset seeds under ``"episode_seeds"``. Specs of another ``kind``
-    (multi-agent) provide their own ``generate`` method, which this calls.
+    How is the environment's business (:meth:`harness.envs.spec.EnvSpec.generate`:
+    :func:`expert_demonstrations` by default, joint episodes for a multi-agent spec).
 
     Args:
         spec: The environment.
@@ -108,9 +96,18 @@ def generate(spec: EnvSpec, n: int, *, seed: int, deterministic: bool = False) -
         deterministic: Greedy expert actions instead of sampled ones.
 
     """
-    if spec.kind != "gymnasium":
-        # Multi-agent specs sample joint episodes themselves, seeded the same way.
-        return spec.generate(n, seed=seed, deterministic=deterministic)
+    return spec.generate(n, seed=seed, deterministic=deterministic)
+
+
+def expert_demonstrations(
+    spec: EnvSpec, n: int, *, seed: int, deterministic: bool = False
+) -> Demonstrations:
+    """Roll out ``n`` episodes of ``spec``'s expert in ``spec.make_env()``.
+
+    The expert is ``spec.load_expert(policy_seed(seed))``; actions are sampled
+    from its stochastic policy unless ``deterministic``. ``info`` records the
+    episodes' reset seeds under ``"episode_seeds"``.
+    """
     if n < 1:
         raise ValueError(f"Need at least one demonstration, got n={n}.")
     expert = spec.load_expert(policy_seed(seed))
@@ -125,14 +122,17 @@ def generate(spec: EnvSpec, n: int, *, seed: int, deterministic: bool = False) -
     )
 
 
-class _Scripted:
-    """A policy that plays a fixed action sequence."""
+class _Scripted(Policy):
+    """A policy that plays a fixed action sequence, one action per call."""
 
     def __init__(self, actions: np.ndarray) -> None:
+        super().__init__()
         self._actions = iter(np.asarray(actions))
 
-    def predict(self, observation, state=None, episode_start=None, deterministic=False):
-        return np.asarray([next(self._actions)]), state
+    def sample(self, observations: np.ndarray) -> np.ndarray:
+        return np.asarray([next(self._actions)])
+
+    greedy = sample
 
 
 def replay(spec: EnvSpec, actions: np.ndarray, reset_seed: int) -> TrajectoryWithRew:

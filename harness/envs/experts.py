@@ -41,6 +41,8 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
+from harness.policy import Policy
+
 if TYPE_CHECKING:  # SB3 imports torch; keep catalog imports light.
     from stable_baselines3.common.base_class import BaseAlgorithm
 
@@ -184,8 +186,8 @@ class ObsNormalization:
         )
 
 
-class SB3Expert:
-    """A trained stable-baselines3 agent as a seeded :class:`~harness.learner.Policy`.
+class SB3Expert(Policy):
+    """A trained stable-baselines3 agent as a seeded :class:`~harness.policy.Policy`.
 
     Args:
         model: The trained agent.
@@ -197,31 +199,35 @@ class SB3Expert:
     def __init__(
         self, model: BaseAlgorithm, normalization: ObsNormalization | None, seed: int = 0
     ) -> None:
+        super().__init__(seed=seed, observation_shape=model.observation_space.shape)
         self.model = model
         self.normalization = normalization
-        self._rng = np.random.default_rng(seed)
 
-    def predict(self, observation, state=None, episode_start=None, deterministic=False):
-        """Return actions for a batch of observations (SB3 convention)."""
-        obs = np.asarray(observation)
-        if self.normalization is not None:
-            obs = self.normalization(obs)
+    def _normalized(self, observations: np.ndarray) -> np.ndarray:
+        obs = np.asarray(observations)
+        return obs if self.normalization is None else self.normalization(obs)
+
+    def greedy(self, observations: np.ndarray) -> np.ndarray:
+        """Return the agent's greedy actions (the most probable for categorical policies)."""
+        obs = self._normalized(observations)
         logits = self._categorical_logits(obs)
         if logits is None:
-            return self._predict_generic(obs, state, episode_start, deterministic)
-        if deterministic:
-            actions = logits.argmax(axis=1)
-        else:
-            # Inverse-CDF sampling of softmax(logits) with the expert's generator,
-            # on the unnormalized CDF: harness.learner.sample_actions normalizes
-            # first, which rounds differently and would change the committed
-            # demonstrations and results.
-            weights = np.exp(logits - logits.max(axis=1, keepdims=True))
-            cdf = weights.cumsum(axis=1)
-            u = self._rng.random((len(cdf), 1)) * cdf[:, -1:]
-            actions = np.minimum((cdf <= u).sum(axis=1), cdf.shape[1] - 1)
-        single = obs.shape == self.model.observation_space.shape
-        return (actions[0] if single else actions), state
+            return self.model.predict(obs, deterministic=True)[0]
+        return logits.argmax(axis=1)
+
+    def sample(self, observations: np.ndarray) -> np.ndarray:
+        """Return actions sampled from the agent's policy with the expert's generator."""
+        obs = self._normalized(observations)
+        logits = self._categorical_logits(obs)
+        if logits is None:
+            return self._sample_generic(obs)
+        # Inverse-CDF sampling of softmax(logits) on the unnormalized CDF:
+        # harness.policy.sample_actions normalizes first, which rounds
+        # differently and would change the committed demonstrations and results.
+        weights = np.exp(logits - logits.max(axis=1, keepdims=True))
+        cdf = weights.cumsum(axis=1)
+        u = self.rng.random((len(cdf), 1)) * cdf[:, -1:]
+        return np.minimum((cdf <= u).sum(axis=1), cdf.shape[1] - 1)
 
     def _categorical_logits(self, obs: np.ndarray) -> np.ndarray | None:
         """Return the action logits of an actor-critic categorical policy, else ``None``.
@@ -247,15 +253,13 @@ class SB3Expert:
             latent = policy.mlp_extractor.forward_actor(policy.pi_features_extractor(x))
             return policy.action_net(latent).numpy().astype(np.float64)
 
-    def _predict_generic(self, obs, state, episode_start, deterministic):
+    def _sample_generic(self, obs: np.ndarray) -> np.ndarray:
         import torch
 
-        if deterministic:
-            return self.model.predict(obs, state, episode_start, deterministic=True)
-        torch_seed = int(self._rng.integers(2**63))
+        torch_seed = int(self.rng.integers(2**63))
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(torch_seed)
-            return self.model.predict(obs, state, episode_start, deterministic=False)
+            return self.model.predict(obs, deterministic=False)[0]
 
 
 def _algorithm_class(algo: Algorithm) -> type[BaseAlgorithm]:

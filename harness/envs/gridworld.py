@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
+from harness.policy import Policy
+
 if TYPE_CHECKING:  # imitation imports torch; keep this module light.
     from imitation.data.types import TrajectoryWithRew
 
@@ -90,7 +92,7 @@ class GridWorldEnv(gym.Env):
         return "\n".join("".join(cells[r * SIZE : (r + 1) * SIZE]) for r in range(SIZE))
 
 
-class GridExpert:
+class GridExpert(Policy):
     """The optimal grid-world policy: uniform over the optimal actions, or the first when greedy.
 
     Args:
@@ -99,18 +101,23 @@ class GridExpert:
     """
 
     def __init__(self, seed: int = 0) -> None:
+        super().__init__(seed=seed)
         self._optimal = optimal_actions()
-        self._rng = np.random.default_rng(seed)
 
-    def predict(self, observation, state=None, episode_start=None, deterministic=False):
-        """Return one optimal action per observation."""
-        cells = np.asarray(observation).reshape(-1).astype(np.int64)
-        masks = self._optimal[cells]
-        if deterministic:
-            return masks.argmax(axis=1), state
-        # Sample uniformly among each row's optimal actions.
-        scores = self._rng.random(masks.shape) * masks
-        return scores.argmax(axis=1), state
+    def _masks(self, observations: np.ndarray) -> np.ndarray:
+        return self._optimal[np.asarray(observations).reshape(-1).astype(np.int64)]
+
+    def action_probabilities(self, observations: np.ndarray) -> np.ndarray:
+        """Return the uniform distribution over each cell's optimal actions, ``(N, 4)``."""
+        masks = self._masks(observations).astype(np.float64)
+        return masks / masks.sum(axis=1, keepdims=True)
+
+    def sample(self, observations: np.ndarray) -> np.ndarray:
+        """Return an optimal action per cell, uniformly among its optimal ones."""
+        masks = self._masks(observations)
+        # The largest of one uniform draw per optimal action: kept for the
+        # datasets it has generated (inverse-CDF sampling draws differently).
+        return (self.rng.random(masks.shape) * masks).argmax(axis=1)
 
 
 def trajectory(actions: Sequence[int]) -> TrajectoryWithRew:

@@ -21,9 +21,10 @@ import gymnasium as gym
 import numpy as np
 
 from harness.envs.spec import REFERENCES_FILE, EnvSpec, ReferenceReturns
+from harness.policy import Policy
 
 
-class UniformPolicy:
+class UniformPolicy(Policy):
     """The uniform random policy over an action space (SB3 ``predict`` convention).
 
     Args:
@@ -33,13 +34,17 @@ class UniformPolicy:
     """
 
     def __init__(self, action_space: gym.Space, seed: int = 0) -> None:
+        super().__init__()
         self.action_space = action_space
         self.action_space.seed(seed)
 
-    def predict(self, observation, state=None, episode_start=None, deterministic=False):
-        """Return one uniformly drawn action per observation, whatever ``deterministic`` says."""
-        n = len(np.asarray(observation))
-        return np.stack([self.action_space.sample() for _ in range(n)]), state
+    def sample(self, observations: np.ndarray) -> np.ndarray:
+        """Return one action per observation drawn by the space's own sampler."""
+        return np.stack([self.action_space.sample() for _ in range(len(observations))])
+
+    def greedy(self, observations: np.ndarray) -> np.ndarray:
+        """Return sampled actions: a random policy has no greedy action."""
+        return self.sample(observations)
 
 
 def measure(spec: EnvSpec, *, episodes: int = 100, seed: int = 0) -> ReferenceReturns:

@@ -15,12 +15,19 @@ import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import gymnasium as gym
 
+from harness.demos.sampling import expert_demonstrations
+from harness.evaluation import Evaluation, evaluate_single_agent
 from harness.features import FeatureMap
 from harness.task import EpisodeEnd, Task
+
+if TYPE_CHECKING:
+    from harness.corruption import Corruption
+    from harness.dataset import Demonstrations
+    from harness.policy import Policy
 
 #: Package data file holding the measured reference returns of every built-in env.
 REFERENCES_FILE = "references.json"
@@ -76,7 +83,8 @@ class EnvSpec:
         features: Default state feature map for linear learners (unfitted).
         episode_end: What ends an episode before the horizon.
         kind: ``"gymnasium"`` for single-agent environments; multi-agent
-            specs subclass this one with their own kind.
+            specs subclass this one with their own kind (shown by ``harness list``;
+            what differs is in the subclass's methods, never switched on).
         make_kwargs: Extra keyword arguments of ``gymnasium.make``.
         reference_package: Package whose data file ``references.json`` holds
             this environment's :class:`ReferenceReturns`.
@@ -131,6 +139,42 @@ class EnvSpec:
     def load_expert(self, seed: int = 0) -> Any:
         """Return the expert policy (SB3 ``predict`` convention), seeded."""
         return resolve(self.expert)(self, seed)
+
+    def generate(self, n: int, *, seed: int, deterministic: bool = False) -> Demonstrations:
+        """Sample ``n`` expert demonstrations (see :func:`harness.demos.generate`).
+
+        A single agent's expert episodes by default
+        (:func:`harness.demos.sampling.expert_demonstrations`).
+        """
+        return expert_demonstrations(self, n, seed=seed, deterministic=deterministic)
+
+    def evaluate(
+        self, policy: Policy, *, episodes: int, seed: int, deterministic: bool = True
+    ) -> Evaluation:
+        """Return the returns of ``policy`` (see :func:`harness.evaluation.evaluate`).
+
+        One agent in :meth:`make_env` by default
+        (:func:`harness.evaluation.evaluate_single_agent`).
+        """
+        return evaluate_single_agent(
+            policy, self, episodes=episodes, seed=seed, deterministic=deterministic
+        )
+
+    def corrupt(
+        self,
+        corruption: Corruption,
+        demos: Demonstrations,
+        count: int,
+        *,
+        seed: int,
+        replace: bool = False,
+    ) -> Demonstrations:
+        """Apply ``corruption`` (see :meth:`harness.Corruption.apply`).
+
+        To single-agent trajectories by default
+        (:meth:`harness.Corruption.apply_to_trajectories`).
+        """
+        return corruption.apply_to_trajectories(demos, self, count, seed=seed, replace=replace)
 
     @property
     def reference(self) -> ReferenceReturns | None:

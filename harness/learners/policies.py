@@ -25,8 +25,8 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-from harness.learner import sample_actions
 from harness.learners.transitions import encode_observations
+from harness.policy import Policy
 
 
 @dataclass(frozen=True)
@@ -119,8 +119,8 @@ def make_actor_critic(
     )
 
 
-class SoftmaxPolicy:
-    """A fitted softmax policy in NumPy, following the SB3 ``predict`` convention.
+class SoftmaxPolicy(Policy):
+    """A fitted softmax policy in NumPy (``predict`` from :class:`harness.policy.Policy`).
 
     Args:
         observation_space: Observation space the policy acts in.
@@ -138,10 +138,10 @@ class SoftmaxPolicy:
         layers: Sequence[tuple[np.ndarray, np.ndarray]],
         seed: int,
     ) -> None:
+        super().__init__(seed=seed, observation_shape=observation_space.shape)
         self.observation_space = observation_space
         self.standardization = standardization
         self.layers = [(np.asarray(w, np.float64), np.asarray(b, np.float64)) for w, b in layers]
-        self._rng = np.random.default_rng(seed)
 
     @classmethod
     def from_actor_critic(
@@ -168,21 +168,3 @@ class SoftmaxPolicy:
         logits -= logits.max(axis=1, keepdims=True)
         probs = np.exp(logits)
         return probs / probs.sum(axis=1, keepdims=True)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: tuple[np.ndarray, ...] | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = False,
-    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """Return greedy or sampled actions for one observation or a batch of them."""
-        obs = np.asarray(observation)
-        single = obs.shape == self.observation_space.shape
-        batch = obs.reshape((-1, *self.observation_space.shape))
-        probs = self.action_probabilities(batch)
-        if deterministic:
-            actions = probs.argmax(axis=1)
-        else:
-            actions = sample_actions(probs, self._rng)
-        return (actions[0] if single else actions), state

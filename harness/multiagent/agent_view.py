@@ -18,8 +18,8 @@ import gymnasium as gym
 import numpy as np
 
 if TYPE_CHECKING:
-    from harness.learner import Policy
     from harness.multiagent.spec import MultiAgentEnvSpec
+    from harness.policy import Policy
 
 
 class AgentView(gym.Env):

@@ -31,9 +31,9 @@ from imitation.data.types import TrajectoryWithRew
 
 from harness.envs.spec import EnvSpec
 from harness.multiagent.sharing import JointEpisode
+from harness.policy import Policy
 
 if TYPE_CHECKING:
-    from harness.learner import Policy
     from harness.multiagent.spec import MultiAgentEnvSpec
 
 #: ``infos`` key of a joint trajectory listing the indices of its corrupted agents.
@@ -107,7 +107,7 @@ class CentralizedEnv(gym.Env):
         return np.concatenate([own, self._identities], axis=1).reshape(-1)
 
 
-class JointPolicy:
+class JointPolicy(Policy):
     """Every agent following one per-agent policy, as a policy of the centralized view.
 
     Args:
@@ -118,19 +118,25 @@ class JointPolicy:
     """
 
     def __init__(self, policy: Policy, n_agents: int, n_actions: int) -> None:
+        super().__init__()
         self.policy = policy
         self.n_agents = n_agents
         self.n_actions = n_actions
 
-    def predict(self, observation, state=None, episode_start=None, deterministic=False):
-        """Return the joint actions of a batch of centralized observations."""
-        observation = np.asarray(observation)
-        per_agent = observation.reshape(len(observation) * self.n_agents, -1)
+    def _joint(self, observations: np.ndarray, deterministic: bool) -> np.ndarray:
+        per_agent = observations.reshape(len(observations) * self.n_agents, -1)
         actions, _ = self.policy.predict(per_agent, deterministic=deterministic)
-        joint = encode_actions(
-            np.asarray(actions).reshape(len(observation), self.n_agents), self.n_actions
+        return encode_actions(
+            np.asarray(actions).reshape(len(observations), self.n_agents), self.n_actions
         )
-        return joint, state
+
+    def greedy(self, observations: np.ndarray) -> np.ndarray:
+        """Return the joint greedy actions of a batch of centralized observations."""
+        return self._joint(observations, True)
+
+    def sample(self, observations: np.ndarray) -> np.ndarray:
+        """Return the joint sampled actions of a batch of centralized observations."""
+        return self._joint(observations, False)
 
 
 def load_joint_expert(spec: JointEnvSpec, seed: int) -> JointPolicy:

@@ -12,13 +12,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from harness.demos import episode_seeds
 from harness.evaluation import Evaluation
 from harness.multiagent.rollout import rollout_joint
+from harness.seeding import episode_seeds
 
 if TYPE_CHECKING:
-    from harness.learner import Policy
     from harness.multiagent.spec import MultiAgentEnvSpec
+    from harness.policy import Policy
 
 
 def evaluate_team(

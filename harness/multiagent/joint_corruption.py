@@ -35,10 +35,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from harness.corruption import CLEAN_SEED, CORRUPTIONS, EPISODE_SEEDS, derive_seed
+from harness.corruption import CLEAN_SEED, CORRUPTIONS, EPISODE_SEEDS
 from harness.dataset import Demonstrations
 from harness.multiagent.centralized import decode_actions, joint_trajectory, split_joint_trajectory
 from harness.multiagent.sharing import TEAM_KEY, TeamLayout, agent_trajectories, joint_episodes
+from harness.seeding import derive_seed
 
 if TYPE_CHECKING:
     from harness.corruption import Corruption

@@ -17,8 +17,8 @@ import numpy as np
 from harness.multiagent.sharing import JointEpisode
 
 if TYPE_CHECKING:
-    from harness.learner import Policy
     from harness.multiagent.spec import MultiAgentEnvSpec
+    from harness.policy import Policy
 
 
 def rollout_joint(

@@ -20,8 +20,8 @@ from typing import TYPE_CHECKING, Literal
 import gymnasium as gym
 import numpy as np
 
-from harness.demos import episode_seeds, policy_seed
 from harness.envs.spec import EnvSpec, resolve
+from harness.seeding import episode_seeds, policy_seed
 
 if TYPE_CHECKING:  # annotations only: these modules import torch, or this one.
     from pettingzoo import ParallelEnv
@@ -29,8 +29,8 @@ if TYPE_CHECKING:  # annotations only: these modules import torch, or this one.
     from harness.corruption import Corruption
     from harness.dataset import Demonstrations
     from harness.evaluation import Evaluation
-    from harness.learner import Policy
     from harness.multiagent.centralized import JointEnvSpec
+    from harness.policy import Policy
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from harness.learner import sample_actions
+from harness.policy import Policy
 
 #: MPE's world step, velocity damping and action force (``sensitivity``) for unit mass.
 DT, DAMPING, FORCE = 0.1, 0.25, 5.0
@@ -95,13 +95,13 @@ def assigned_landmarks(landmarks: np.ndarray, teammates: np.ndarray) -> np.ndarr
     return targets
 
 
-class _Steering(abc.ABC):
+class _Steering(Policy):
     """Steers each agent toward a target; greedy, or softmax-sampled from a seeded generator."""
 
     def __init__(self, n_agents: int, seed: int, temperature: float = TEMPERATURE) -> None:
+        super().__init__(seed=seed)
         self.n_agents = n_agents
         self.temperature = temperature
-        self._rng = np.random.default_rng(seed)
 
     @abc.abstractmethod
     def targets(
@@ -109,16 +109,20 @@ class _Steering(abc.ABC):
     ) -> np.ndarray:
         """Return each agent's target relative to it, ``(B, 2)``."""
 
-    def predict(self, observation, state=None, episode_start=None, deterministic=False):
-        """Return one action per observation (SB3 convention)."""
-        velocity, landmarks, teammates = split_observation(observation, self.n_agents)
-        scores = steering_scores(velocity, self.targets(velocity, landmarks, teammates))
-        if deterministic:
-            return scores.argmax(axis=1), state
+    def _scores(self, observations: np.ndarray) -> np.ndarray:
+        velocity, landmarks, teammates = split_observation(observations, self.n_agents)
+        return steering_scores(velocity, self.targets(velocity, landmarks, teammates))
+
+    def greedy(self, observations: np.ndarray) -> np.ndarray:
+        """Return the best-scoring move toward each agent's target."""
+        return self._scores(observations).argmax(axis=1)
+
+    def action_probabilities(self, observations: np.ndarray) -> np.ndarray:
+        """Return the softmax of the steering scores at the policy's temperature."""
+        scores = self._scores(observations)
         logits = (scores - scores.max(axis=1, keepdims=True)) / self.temperature
         probabilities = np.exp(logits)
-        probabilities /= probabilities.sum(axis=1, keepdims=True)
-        return sample_actions(probabilities, self._rng), state
+        return probabilities / probabilities.sum(axis=1, keepdims=True)
 
 
 class SpreadExpert(_Steering):

@@ -27,10 +27,11 @@ from typing import TYPE_CHECKING, ClassVar, Literal
 
 import numpy as np
 
-from harness.corruption import Corrupted, Corruption, derive_seed
+from harness.corruption import Corrupted, Corruption
 from harness.corruptions.policies import UniformPolicy
 from harness.envs.spec import EnvSpec
 from harness.options import OptionError
+from harness.seeding import derive_seed
 
 if TYPE_CHECKING:
     from imitation.data.types import TrajectoryWithRew

@@ -6,7 +6,7 @@ the job's own row (``ok``, or ``failed`` when it raised), or a ``failed`` row
 that it makes itself when the job ran past its timeout (the worker is killed)
 or its worker process died. So a sweep goes on whatever one job does.
 
-Both executors run :func:`harness.sweep.job.run_job`, which derives every
+Both executors run :func:`harness.sweep.worker.run_job`, which derives every
 random choice from the job's seed, so they give the same numbers.
 """
 
@@ -115,7 +115,7 @@ def _worker_main(connection: Connection) -> None:
     # Ctrl-C in a terminal reaches the whole process group; the driver decides.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
-    from harness.sweep import job as job_module
+    from harness.sweep import worker as job_module
 
     with contextlib.suppress(Exception):
         # A broken import shows up again, with its traceback, in the first job's row.
@@ -156,7 +156,7 @@ def _death_message(job: Job, exitcode: int | None) -> str:
 
 
 def _worker_context() -> multiprocessing.context.BaseContext:
-    from harness.sweep.job import HEAVY_MODULES
+    from harness.sweep.worker import HEAVY_MODULES
 
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
@@ -169,7 +169,7 @@ class LocalExecutor(Executor):
     """A pool of worker processes on this machine, one job at a time each.
 
     Workers are forked from a ``forkserver`` process that imported the heavy
-    libraries once (:data:`harness.sweep.job.HEAVY_MODULES`), so a worker
+    libraries once (:data:`harness.sweep.worker.HEAVY_MODULES`), so a worker
     starts in milliseconds, shares no state with the driver (safe with torch
     and threads), and replacing a killed one is cheap. Each runs jobs until
     shut down. A worker whose job times out is killed; a dead worker is replaced.
@@ -343,7 +343,7 @@ class RayExecutor(Executor):
         super().__init__(job_timeout)
         import ray
 
-        from harness.sweep.job import run_job, warm_up
+        from harness.sweep.worker import run_job, warm_up
 
         self._ray = ray
         self._started_ray = False

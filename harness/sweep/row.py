@@ -95,17 +95,6 @@ def to_json(value: Any) -> str:
     return json.dumps(_finite(value), separators=(",", ":"), sort_keys=True)
 
 
-def finite_or_none(value: float | None) -> float | None:
-    """Return ``value`` as a float, or ``None`` for ``None``, NaN and infinities.
-
-    Stored rows and JSON reports hold no non-finite numbers: SQLite has no NaN
-    and JSON has neither.
-    """
-    if value is None or not math.isfinite(value):
-        return None
-    return float(value)
-
-
 def _finite(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None

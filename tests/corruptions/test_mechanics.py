@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 
 from harness import Demonstrations, plugins
-from harness.corruption import Corrupted, Corruption, derive_seed
+from harness.corruption import Corrupted, Corruption
 from harness.corruptions.action_flip import ActionFlip
 from harness.corruptions.base import RelabelCorruption
 from harness.corruptions.random_rollouts import RandomRollouts
 from harness.demos import episode_seeds, generate, rollouts
 from harness.envs.spec import EnvSpec
+from harness.seeding import derive_seed
 
 
 def test_add_keeps_the_given_demonstrations_first(grid, clean) -> None:

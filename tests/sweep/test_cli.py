@@ -13,10 +13,10 @@ from pathlib import Path
 import pytest
 
 from harness.cli import main
-from harness.sweep.job import run_job
 from harness.sweep.row import TIMING_COLUMNS
 from harness.sweep.spec import load_suite
 from harness.sweep.store import read_rows
+from harness.sweep.worker import run_job
 
 SUITE = """
 name = "cli-test"

@@ -6,11 +6,11 @@ import re
 from rich.console import Console
 
 from harness.sweep.executors import Executor, LocalExecutor
-from harness.sweep.job import run_job
 from harness.sweep.row import TIMING_COLUMNS
 from harness.sweep.runner import print_summary, run_sweep
 from harness.sweep.spec import spec_from_mapping
 from harness.sweep.store import read_rows
+from harness.sweep.worker import run_job
 
 
 class InlineExecutor(Executor):

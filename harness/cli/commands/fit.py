@@ -9,7 +9,6 @@ from pathlib import Path
 from typing import Any
 
 from harness.options import parse_assignments
-from harness.sweep.row import finite_or_none
 
 HELP = "Fit a registered learner on a demonstration dataset; print weights, detection and return."
 
@@ -59,27 +58,34 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def fit_and_evaluate(args: argparse.Namespace) -> dict[str, Any]:
-    """Load the data, fit the learner, evaluate it and return the report as a dict.
+    """Load the data, run the trial (:func:`harness.trial.run_trial`) and return the report.
 
     Raises:
         ValueError: An unknown option, a malformed dataset or a dataset of another
             environment (the message names the file, trajectory and field).
         harness.registry.RegistryError: An unknown or broken learner or environment.
+        harness.trial.BudgetExceededError: The learner overran ``--env-step-budget``.
 
     """
     from harness import demos as demos_io
     from harness import plugins
-    from harness.detection import detection_metrics
-    from harness.evaluation import evaluate
     from harness.options import options_as_dict
+    from harness.trial import run_trial
 
     spec = plugins.get_env(args.env)
     learner = plugins.make_learner(args.learner, parse_assignments(args.opt))
     dataset = demos_io.load(args.demos, spec)
-    result = learner.fit(
-        list(dataset.trajectories), spec.task(args.env_step_budget), seed=args.seed
+    trial = run_trial(
+        spec,
+        learner,
+        dataset,
+        seed=args.seed,
+        env_step_budget=args.env_step_budget,
+        eval_episodes=args.eval_episodes,
+        eval_seed=args.seed,
+        name=args.learner,
     )
-    report: dict[str, Any] = {
+    return {
         "learner": args.learner,
         "learner_options": options_as_dict(learner.options),
         "env": args.env,
@@ -88,33 +94,10 @@ def fit_and_evaluate(args: argparse.Namespace) -> dict[str, Any]:
         "n_demos": len(dataset),
         "corrupted": dataset.corrupted.tolist(),
         "sources": list(dataset.sources),
-        "weights": None if result.weights is None else result.weights.tolist(),
-        "precision": None,
-        "recall": None,
-        "auroc": None,
-        "fit_seconds": result.fit_seconds,
-        "env_steps": result.env_steps,
+        **trial.outcome(),
         "eval_episodes": args.eval_episodes,
-        "mean_return": None,
-        "normalized_return": None,
-        "episode_returns": None,
-        "diagnostics": json.loads(json.dumps(dict(result.diagnostics), default=str)),
+        "diagnostics": json.loads(json.dumps(dict(trial.fit.diagnostics), default=str)),
     }
-    if result.weights is not None:
-        detection = detection_metrics(result.weights, dataset.corrupted)
-        report.update(
-            precision=finite_or_none(detection.precision),
-            recall=finite_or_none(detection.recall),
-            auroc=finite_or_none(detection.auroc),
-        )
-    if args.eval_episodes > 0:
-        evaluation = evaluate(result.policy, spec, episodes=args.eval_episodes, seed=args.seed)
-        report.update(
-            mean_return=evaluation.mean,
-            normalized_return=finite_or_none(evaluation.normalized),
-            episode_returns=evaluation.returns.tolist(),
-        )
-    return report
 
 
 def _print_report(report: dict[str, Any]) -> None:
@@ -162,10 +145,11 @@ def _print_report(report: dict[str, Any]) -> None:
 def run(args: argparse.Namespace) -> int:
     """Fit, evaluate and print; exit 2 on a usage or data error."""
     from harness.registry import RegistryError
+    from harness.trial import BudgetExceededError
 
     try:
         report = fit_and_evaluate(args)
-    except (RegistryError, ValueError) as exc:
+    except (RegistryError, ValueError, BudgetExceededError) as exc:
         # OptionError and DatasetError are ValueErrors; their messages say what to fix.
         print(f"harness fit: error: {exc}", file=sys.stderr)
         return 2

@@ -6,9 +6,9 @@ import numpy as np
 
 from harness import plugins
 from harness.detection import detection_metrics
-from harness.sweep.job import run_job
 from harness.sweep.row import COLUMN_NAMES, TIMING_COLUMNS
 from harness.sweep.spec import Job
+from harness.sweep.worker import run_job
 
 
 def fake_job(n_corrupted=2, seed=0, **options):
@@ -94,7 +94,7 @@ def test_a_learner_over_its_step_budget_fails():
         row["traceback"]
         .rstrip()
         .endswith(
-            "BudgetExceededError: Learner 'sweep-fake' took 5 environment steps; the job's "
+            "BudgetExceededError: Learner 'sweep-fake' took 5 environment steps; its "
             "env_step_budget is 0."
         )
     )

@@ -1,6 +1,8 @@
-"""Running one sweep job: demonstrations, corruption, fit, evaluation, detection, row.
+"""What a sweep worker does with one job: make its dataset, run its trial, return its row.
 
-:func:`run_job` is what every executor calls in its worker processes. It never
+:func:`run_job` is what every executor calls in its worker processes: it makes
+the job's demonstrations (and corruption) from the job's seed, runs
+:func:`harness.trial.run_trial` and turns the result into a row. It never
 raises for a failure of the job itself: an exception anywhere (a learner that
 raises, an option that does not convert, a budget overrun) becomes a row with
 ``status = 'failed'`` and the traceback, so one broken job cannot stop a sweep.
@@ -13,20 +15,8 @@ import time
 import traceback
 from typing import Any
 
-from harness.sweep.row import (
-    failed_row,
-    finite_or_none,
-    now,
-    plugin_versions,
-    spec_columns,
-    to_json,
-)
+from harness.sweep.row import failed_row, now, plugin_versions, spec_columns, to_json
 from harness.sweep.spec import Job
-
-
-class BudgetExceededError(RuntimeError):
-    """A learner took more environment steps than the job's budget."""
-
 
 #: Modules every job imports; workers import them before their first job, so
 #: that the import time counts neither toward a job's timeout nor its timings.
@@ -35,9 +25,8 @@ HEAVY_MODULES = (
     "imitation.data.types",
     "stable_baselines3.common.evaluation",
     "harness.demos",
-    "harness.detection",
-    "harness.evaluation",
     "harness.plugins",
+    "harness.trial",
 )
 
 
@@ -77,51 +66,39 @@ def _timed(timings: dict[str, float], stage: str, start: float) -> float:
 def _execute(job: Job, timings: dict[str, float]) -> dict[str, Any]:
     from harness import plugins
     from harness.demos import generate
-    from harness.detection import detection_metrics
-    from harness.evaluation import evaluate
+    from harness.trial import run_trial
 
     clock = time.perf_counter()
     spec = plugins.get_env(job.env)
-    clean = generate(spec, job.n_clean, seed=job.seed)
+    demos = generate(spec, job.n_clean, seed=job.seed)
     clock = _timed(timings, "demos", clock)
-    demos = clean
     if job.n_corrupted:
         corruption = plugins.make_corruption(job.corruption, dict(job.corruption_options))
-        demos = corruption.apply(clean, spec, job.n_corrupted, seed=job.seed)
+        demos = corruption.apply(demos, spec, job.n_corrupted, seed=job.seed)
         clock = _timed(timings, "corruption", clock)
     learner = plugins.make_learner(job.learner, dict(job.learner_options))
-    result = learner.fit(demos.trajectories, spec.task(job.env_step_budget), seed=job.seed)
-    if result.env_steps > job.env_step_budget:
-        raise BudgetExceededError(
-            f"Learner '{job.learner}' took {result.env_steps} environment steps; the job's "
-            f"env_step_budget is {job.env_step_budget}."
-        )
-    clock = _timed(timings, "fit", clock)
-    evaluation = evaluate(result.policy, spec, episodes=job.eval_episodes, seed=job.eval_seed)
-    _timed(timings, "evaluate", clock)
+    trial = run_trial(
+        spec,
+        learner,
+        demos,
+        seed=job.seed,
+        env_step_budget=job.env_step_budget,
+        eval_episodes=job.eval_episodes,
+        eval_seed=job.eval_seed,
+        name=job.learner,
+    )
+    timings["evaluate"] = trial.evaluate_seconds
+    timings["fit"] = time.perf_counter() - clock - trial.evaluate_seconds
+    outcome = trial.outcome()
     row = dict(spec_columns(job))
     row.update(plugin_versions(job))
+    row.update(outcome)
     row.update(
         status="ok",
-        mean_return=evaluation.mean,
-        normalized_return=finite_or_none(evaluation.normalized),
-        episode_returns=to_json(evaluation.returns),
-        fit_seconds=result.fit_seconds,
-        env_steps=int(result.env_steps),
-        weights=None,
+        episode_returns=to_json(outcome["episode_returns"]),
+        weights=None if outcome["weights"] is None else to_json(outcome["weights"]),
         corrupted_labels=to_json(demos.corrupted),
-        precision=None,
-        recall=None,
-        auroc=None,
-        diagnostics=to_json(dict(result.diagnostics)),
+        diagnostics=to_json(dict(trial.fit.diagnostics)),
         traceback=None,
     )
-    if result.weights is not None:
-        detection = detection_metrics(result.weights, demos.corrupted)
-        row.update(
-            weights=to_json(result.weights),
-            precision=finite_or_none(detection.precision),
-            recall=finite_or_none(detection.recall),
-            auroc=finite_or_none(detection.auroc),
-        )
     return row
