@@ -15,6 +15,7 @@ import json
 import types
 import typing
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
 OptionsT = TypeVar("OptionsT")

@@ -19,6 +19,7 @@ from harness.demos.files import (
     TRAJECTORIES_DIR,
     DatasetError,
     load,
+    read_env_name,
     save,
     validate,
 )
@@ -37,6 +38,7 @@ __all__ = [
     "generate",
     "load",
     "policy_seed",
+    "read_env_name",
     "replay",
     "rollouts",
     "save",

@@ -29,8 +29,8 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
-import harness
 from harness.dataset import Demonstrations
+from harness.version import __version__
 
 if TYPE_CHECKING:
     from imitation.data.types import TrajectoryWithRew
@@ -147,7 +147,7 @@ def save(demos: Demonstrations, path: Path | str, *, overwrite: bool = False) ->
         meta = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,
-            "harness_version": harness.__version__,
+            "harness_version": __version__,
             "env": demos.env,
             "seed": demos.seed,
             "n_trajectories": len(demos),
@@ -399,10 +399,14 @@ def validate(
                     )
 
 
-def _registered_spec(env: str) -> EnvSpec | None:
-    from harness import plugins
+def read_env_name(path: Path | str) -> str:
+    """Return the environment a dataset directory says it holds (``meta.json``'s ``env``).
 
-    return plugins.get_env(env) if env in plugins.envs.names() else None
+    Raises:
+        DatasetError: ``path`` is not a readable dataset directory.
+
+    """
+    return str(_read_meta(Path(path))["env"])
 
 
 def load(path: Path | str, spec: EnvSpec | None = None) -> Demonstrations:
@@ -410,9 +414,9 @@ def load(path: Path | str, spec: EnvSpec | None = None) -> Demonstrations:
 
     Args:
         path: A directory written by :func:`save`.
-        spec: The environment the data must fit; by default the registered
-            environment named in ``meta.json`` (if it is installed; otherwise
-            only the checks that need no environment run).
+        spec: The environment the data must fit (``harness.plugins.get_env(
+            read_env_name(path))`` for the registered one); without it only the
+            checks that need no environment run.
 
     Raises:
         DatasetError: Anything is missing, truncated, malformed or does not
@@ -444,7 +448,7 @@ def load(path: Path | str, spec: EnvSpec | None = None) -> Demonstrations:
             f"says {meta['n_trajectories']}, but {where} holds {len(trajectories)} trajectories.",
             field="n_trajectories",
         )
-    validate(trajectories, where, spec if spec is not None else _registered_spec(meta["env"]))
+    validate(trajectories, where, spec)
     return Demonstrations(
         tuple(trajectories),
         np.asarray(meta["corrupted"], dtype=bool),

@@ -8,8 +8,8 @@ every board of their environment. In a board, each learner configuration
 (row ``label``) gets per level a :class:`Cell` (IQM normalized return over
 seeds with its 95% stratified-bootstrap interval), a robustness score over
 the levels, detection metrics if it weights demonstrations, and, for the
-reference learner (RM-ENT), its probability of improvement over each other
-learner.
+reference learner (a suite key, or ``--reference``), its probability of
+improvement over each other learner.
 
 Every bootstrap is seeded from the names of what it measures (environment,
 corruption, learner, level), so the same rows give the same numbers, and
@@ -30,11 +30,7 @@ import numpy as np
 from harness.leaderboard import stats
 from harness.leaderboard.rows import Run
 from harness.leaderboard.stats import NAN_INTERVAL, Interval
-
-#: Corruption name of the jobs without corrupted demonstrations (the sweep's zero level).
-NO_CORRUPTION = "none"
-#: Learner whose probability of improvement over every other learner is reported.
-REFERENCE_LEARNER = "rment"
+from harness.sweep.jobs import NO_CORRUPTION
 
 
 @dataclass(frozen=True, order=True)
@@ -461,14 +457,15 @@ def options_text(options: Mapping[str, Any]) -> str:
 def aggregate(
     runs: Sequence[Run],
     *,
-    reference_learner: str = REFERENCE_LEARNER,
+    reference_learner: str,
     reps: int = stats.DEFAULT_REPS,
 ) -> Leaderboard:
     """Compute every leaderboard number of one suite's runs.
 
     Args:
         runs: The parsed rows (see :mod:`harness.leaderboard.rows`), all of one suite.
-        reference_learner: Registry name of the learner compared with every other one.
+        reference_learner: Registry name of the learner compared with every other one
+            (every label of that learner is compared with every label of the others).
         reps: Bootstrap resamples per interval.
 
     Raises:

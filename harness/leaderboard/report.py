@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.leaderboard import gridworld_paper, plots, tables
-from harness.leaderboard.aggregate import REFERENCE_LEARNER, Board, Leaderboard, aggregate
+from harness.leaderboard.aggregate import Board, Leaderboard, aggregate
 from harness.leaderboard.rows import parse_rows, rows_csv
 from harness.leaderboard.stats import DEFAULT_REPS, SHARE_RANGE
 
@@ -63,9 +63,9 @@ def _link(text: str, target: str) -> str:
     return f"[{text}]({target})"
 
 
-def _regenerate_command(gridworld: bool) -> str:
+def _regenerate_command(gridworld: bool, flags: str) -> str:
     extra = f" --gridworld {GRIDWORLD_FILE}" if gridworld else ""
-    return f"harness leaderboard --rows {ROWS_FILE}{extra} --out ."
+    return f"harness leaderboard --rows {ROWS_FILE}{extra}{flags} --out ."
 
 
 def _board_markdown(board: Board, slug: str, reference: str) -> str:
@@ -155,7 +155,9 @@ def _setup_markdown(leaderboard: Leaderboard) -> str:
     )
 
 
-def _readme(leaderboard: Leaderboard, slugs: list[str], gridworld: bool, reference: str) -> str:
+def _readme(
+    leaderboard: Leaderboard, slugs: list[str], gridworld: bool, reference: str, flags: str
+) -> str:
     suite = leaderboard.suite
     board_links = [f"boards/{slug}.md" for slug in slugs]
     lines = [
@@ -165,7 +167,7 @@ def _readme(leaderboard: Leaderboard, slugs: list[str], gridworld: bool, referen
         f"`harness bench --suite {suite}` runs the suite into a results store and writes "
         f"this directory (`harness leaderboard --store STORE --suite {suite} --out DIR` "
         "does the second step for any store). "
-        f"Inside this directory, `{_regenerate_command(gridworld)}` "
+        f"Inside this directory, `{_regenerate_command(gridworld, flags)}` "
         "regenerates every file byte for byte from the rows.",
         "",
         "## Summary",
@@ -205,7 +207,8 @@ def render(
     *,
     source: str = ROWS_FILE,
     gridworld: Mapping[str, Any] | None = None,
-    reference_learner: str = REFERENCE_LEARNER,
+    reference_learner: str,
+    reference_is_default: bool = True,
 ) -> dict[str, bytes]:
     """Return every file of a leaderboard directory by relative path.
 
@@ -215,6 +218,8 @@ def render(
         gridworld: A validated grid-world results document
             (:func:`harness.leaderboard.gridworld_paper.load`), or ``None``.
         reference_learner: Registry name of the learner compared with the others.
+        reference_is_default: Whether it is the suite's own reference; if not, the
+            README's regeneration command names it (``--reference``).
 
     """
     rows = list(rows)
@@ -222,7 +227,13 @@ def render(
     slugs = tables.board_slugs(leaderboard.boards)
     colors = plots.learner_colors([info.label for info in leaderboard.learners])
     files: dict[str, str | bytes] = {
-        "README.md": _readme(leaderboard, slugs, gridworld is not None, reference_learner),
+        "README.md": _readme(
+            leaderboard,
+            slugs,
+            gridworld is not None,
+            reference_learner,
+            "" if reference_is_default else f" --reference {reference_learner}",
+        ),
         ROWS_FILE: rows_csv(rows),
         "leaderboard.json": tables.leaderboard_json(leaderboard),
     }

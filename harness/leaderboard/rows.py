@@ -11,23 +11,20 @@ the exact rows it was made from.
 from __future__ import annotations
 
 import csv
-import io
 import json
-import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from harness.sweep.row import COLUMN_NAMES, JSON_COLUMNS
+from harness.sweep.row import COLUMN_NAMES, DOCUMENTED_COLUMNS, JSON_COLUMNS
 from harness.sweep.row import COLUMNS as STORE_COLUMNS
 
 # The store's schema is the one source of the column names and their types.
-_DOCUMENTED = COLUMN_NAMES[: COLUMN_NAMES.index("traceback") + 1]
-#: The columns of a results-store row, in store order.
-COLUMNS = _DOCUMENTED
+#: The columns every rows file has, in store order.
+COLUMNS = DOCUMENTED_COLUMNS
 #: Columns the sweep runner adds beyond the documented ones; read when present.
-OPTIONAL_COLUMNS = COLUMN_NAMES[len(_DOCUMENTED) :]
+OPTIONAL_COLUMNS = COLUMN_NAMES[len(DOCUMENTED_COLUMNS) :]
 _INT = frozenset(name for name, kind in STORE_COLUMNS if kind == "INTEGER")
 _FLOAT = frozenset(name for name, kind in STORE_COLUMNS if kind == "REAL")
 _JSON = JSON_COLUMNS
@@ -225,30 +222,3 @@ def parse_rows(rows: Iterable[Mapping[str, Any]], source: str) -> list[Run]:
         if first.job_key == second.job_key:
             raise RowError(f"{source}: job_key {first.job_key!r} appears twice.")
     return runs
-
-
-def _cell(value: Any) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, float):
-        return "" if math.isnan(value) else repr(value)
-    if isinstance(value, (dict, list)):
-        return json.dumps(value, sort_keys=True)
-    return str(value)
-
-
-def rows_csv(rows: Iterable[Mapping[str, Any]]) -> str:
-    """Return raw rows as canonical CSV text, sorted by ``job_key``.
-
-    The documented columns come first in store order, then any other column
-    the rows have (e.g. ``label``), alphabetically.
-    """
-    ordered = sorted(rows, key=lambda r: str(r["job_key"]))
-    extra = sorted({c for row in ordered for c in row} - set(COLUMNS))
-    columns = COLUMNS + tuple(extra)
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(columns)
-    for row in ordered:
-        writer.writerow([_cell(row.get(c)) for c in columns])
-    return buffer.getvalue()

@@ -25,8 +25,8 @@ from multiprocessing.connection import Connection
 from multiprocessing.connection import wait as wait_for
 from typing import Any
 
+from harness.sweep.jobs import Job
 from harness.sweep.row import failed_row, now
-from harness.sweep.spec import Job
 
 #: Thread counts of the numerical libraries in a worker: one per worker, so
 #: that N workers use N cores instead of fighting over them.

@@ -10,15 +10,18 @@ job, and the job's CPU seconds) follow it.
 
 from __future__ import annotations
 
+import csv
 import datetime
 import functools
 import importlib.metadata as metadata
+import io
 import json
 import math
 import platform
+from collections.abc import Iterable, Mapping
 from typing import Any
 
-from harness.sweep.spec import Job
+from harness.sweep.jobs import Job
 
 #: Every column of a row, in order, with its SQLite type.
 COLUMNS: tuple[tuple[str, str], ...] = (
@@ -58,6 +61,8 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("timings", "TEXT"),
 )
 COLUMN_NAMES: tuple[str, ...] = tuple(name for name, _ in COLUMNS)
+#: The shared row format's columns (the first ones); a rows file must have them all.
+DOCUMENTED_COLUMNS: tuple[str, ...] = COLUMN_NAMES[: COLUMN_NAMES.index("traceback") + 1]
 #: Columns holding JSON text.
 JSON_COLUMNS = frozenset(
     {
@@ -206,3 +211,33 @@ def failed_row(
         timings=to_json(timings or {}),
     )
     return row
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return "" if math.isnan(value) else repr(value)
+    if isinstance(value, (dict, list)):
+        return json.dumps(value, sort_keys=True)
+    return str(value)
+
+
+def rows_csv(rows: Iterable[Mapping[str, Any]]) -> str:
+    """Return raw rows as canonical CSV text, sorted by ``job_key``: the one CSV writer.
+
+    Both ``harness results export`` and a leaderboard's ``rows.csv`` are
+    written by it, and :mod:`harness.leaderboard.rows` reads either back.
+
+    The documented columns come first in store order, then any other column
+    the rows have (e.g. ``label``), alphabetically.
+    """
+    ordered = sorted(rows, key=lambda r: str(r["job_key"]))
+    extra = sorted({c for row in ordered for c in row} - set(DOCUMENTED_COLUMNS))
+    columns = DOCUMENTED_COLUMNS + tuple(extra)
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(columns)
+    for row in ordered:
+        writer.writerow([_cell(row.get(c)) for c in columns])
+    return buffer.getvalue()

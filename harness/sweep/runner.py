@@ -31,7 +31,8 @@ from rich.progress import (
 from rich.table import Table
 
 from harness.sweep.executors import Executor, make_executor
-from harness.sweep.spec import Job, SweepSpec
+from harness.sweep.jobs import Job
+from harness.sweep.spec import SweepSpec
 from harness.sweep.store import ResultsStore
 
 #: Seconds between progress refreshes while no job finishes.

@@ -1,9 +1,4 @@
-"""Sweep specifications: which jobs a sweep runs, read from a suite TOML file or flags.
-
-A sweep is the cross product environment x learner x corruption x level x
-seed. Each point is a :class:`Job`; every learner of one cell (same env,
-corruption, counts and seed) sees the same demonstrations, so comparisons
-between learners are paired.
+"""The suite format: a sweep described in a TOML file or by flags, parsed and checked.
 
 Suite file format
 -----------------
@@ -21,6 +16,8 @@ given by path. Every key except ``name`` and ``envs`` is optional::
     eval_episodes = 50                # episodes each learned policy is evaluated on
     env_step_budget = 0               # environment steps an interactive learner may take
     job_timeout = 600                 # seconds; a job running longer is recorded failed
+    reference = "rment"               # learner the leaderboard compares with the others
+                                      # (default: the first learner's registry name)
 
     # One table per learner; the table name is its label (column `label`).
     # `learner` is the registry name and defaults to the label; every other
@@ -44,40 +41,19 @@ given by path. Every key except ``name`` and ``envs`` is optional::
 ``learners`` may also be a plain list of registry names
 (``learners = ["bc", "fem"]``), each with default options.
 
-Jobs and their keys
--------------------
-The job at ``n_corrupted = 0`` is the same for every corruption, so it is made
-once with ``corruption = "none"`` (and empty options); a leaderboard uses that
-row as the zero level of every corruption. A job's key is a hash of
-everything that determines its numbers (suite name, env, label, learner and
-the options given, corruption and its options, the counts, the seed, the
-evaluation episodes and the step budget), so rerunning a sweep skips the jobs
-already in the store and editing one setting reruns only the jobs it changes.
-Options given as strings (``--opt fem.lr=1e-3``) are converted to the option
-types first, so they key the same as the TOML value ``lr = 0.001``.
+How a parsed suite becomes jobs, and what a job's key is, is in
+:mod:`harness.sweep.jobs`; shipped suites are found by :mod:`harness.sweep.suites`.
 """
 
 from __future__ import annotations
 
 import difflib
-import hashlib
 import json
-import tomllib
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
-from importlib import resources
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
-from harness.options import OptionError, build_options, options_as_dict
-
-#: Corruption name of the jobs without corrupted demonstrations.
-NO_CORRUPTION = "none"
-#: Directory of the shipped suites inside the ``harness`` package.
-SUITES_DIR = "suites"
-#: Added to a job's seed to seed evaluation, so evaluation episodes do not
-#: start where the demonstrations did.
-EVAL_SEED_OFFSET = 10_000
+from harness.sweep.jobs import Grid, Job, LearnerEntry, SpecError, expand_jobs
 
 _GRID_DEFAULTS: dict[str, Any] = {
     "corruptions": [],
@@ -88,98 +64,16 @@ _GRID_DEFAULTS: dict[str, Any] = {
     "env_step_budget": 0,
     "corruption_options": {},
 }
-_TOP_ONLY = {"name", "description", "envs", "learners", "job_timeout", "env_settings"}
+_TOP_ONLY = {
+    "name",
+    "description",
+    "envs",
+    "learners",
+    "reference",
+    "job_timeout",
+    "env_settings",
+}
 _ENV_KEYS = set(_GRID_DEFAULTS) | {"learners"}
-
-
-class SpecError(ValueError):
-    """A suite file or flag that does not describe a valid sweep."""
-
-
-@dataclass(frozen=True)
-class LearnerEntry:
-    """One learner of a sweep.
-
-    Attributes:
-        label: Name of this configuration in results (``"rment-strong"``).
-        learner: Registry name of the learner (``"rment"``).
-        options: Option overrides, as given (defaults fill the rest).
-
-    """
-
-    label: str
-    learner: str
-    options: Mapping[str, Any] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class Job:
-    """One unit of a sweep: fit one learner on one dataset and evaluate it.
-
-    Attributes:
-        suite: Name of the suite the job belongs to.
-        env: Registry name of the environment.
-        label: Label of the learner configuration.
-        learner: Registry name of the learner.
-        learner_options: Option overrides, converted to the option types.
-        corruption: Registry name of the corruption, ``"none"`` at level 0.
-        corruption_options: Option overrides of the corruption.
-        n_clean: Clean demonstrations.
-        n_corrupted: Corrupted demonstrations added to them.
-        seed: Seed of the demonstrations, the corruption and the fit.
-        eval_episodes: Evaluation episodes.
-        env_step_budget: Environment steps an interactive learner may take.
-
-    """
-
-    suite: str
-    env: str
-    label: str
-    learner: str
-    learner_options: Mapping[str, Any]
-    corruption: str
-    corruption_options: Mapping[str, Any]
-    n_clean: int
-    n_corrupted: int
-    seed: int
-    eval_episodes: int
-    env_step_budget: int
-
-    @property
-    def key(self) -> str:
-        """A stable 16-hex-digit hash of everything that determines the job's numbers."""
-        fields = {name: getattr(self, name) for name in self.__dataclass_fields__}
-        canonical = json.dumps(fields, sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(canonical.encode()).hexdigest()[:16]
-
-    @property
-    def share(self) -> float:
-        """Share of corrupted demonstrations, ``n_corrupted / (n_clean + n_corrupted)``."""
-        return self.n_corrupted / (self.n_clean + self.n_corrupted)
-
-    @property
-    def eval_seed(self) -> int:
-        """Seed of the evaluation episodes."""
-        return self.seed + EVAL_SEED_OFFSET
-
-    def describe(self) -> str:
-        """Return a short human description, e.g. ``gridworld fem action-flip 2+10 seed 0``."""
-        return (
-            f"{self.env} {self.label} {self.corruption} "
-            f"{self.n_corrupted}+{self.n_clean} seed {self.seed}"
-        )
-
-
-@dataclass(frozen=True)
-class _Grid:
-    learners: tuple[LearnerEntry, ...]
-    corruptions: tuple[str, ...]
-    corruption_options: Mapping[str, Mapping[str, Any]]
-    n_clean: tuple[int, ...]
-    n_corrupted: tuple[int, ...]
-    seeds: tuple[int, ...]
-    eval_episodes: int
-    env_step_budget: int
 
 
 @dataclass(frozen=True)
@@ -202,7 +96,15 @@ class SweepSpec:
     job_timeout: float | None
     source: str
     raw: Mapping[str, Any]
-    grids: Mapping[str, _Grid]
+    grids: Mapping[str, Grid]
+
+    @property
+    def reference(self) -> str:
+        """Registry name of the learner the leaderboard compares with every other one.
+
+        The suite's ``reference`` key, else its first learner.
+        """
+        return self.raw.get("reference") or self.learners[0].learner
 
     @property
     def learners(self) -> tuple[LearnerEntry, ...]:
@@ -249,87 +151,8 @@ class SweepSpec:
         return spec_from_mapping(raw, source=self.source)
 
     def jobs(self) -> list[Job]:
-        """Return every job, in a stable order, after checking names and options.
-
-        The order is seed-major (all of seed 0 first), so an interrupted sweep
-        leaves complete tables for the first seeds.
-
-        Raises:
-            SpecError: An environment, learner or corruption is not registered,
-                or an option does not exist or does not convert.
-
-        """
-        from harness import plugins
-
-        for env in self.envs:
-            _check(lambda env=env: plugins.get_env(env), self.source)
-        seeds = sorted({s for grid in self.grids.values() for s in grid.seeds})
-        jobs: dict[str, Job] = {}
-        for seed in seeds:
-            for env in self.envs:
-                grid = self.grids[env]
-                if seed not in grid.seeds:
-                    continue
-                for job in self._cell_jobs(env, grid, seed):
-                    jobs.setdefault(job.key, job)
-        return list(jobs.values())
-
-    def _cell_jobs(self, env: str, grid: _Grid, seed: int) -> Iterable[Job]:
-        from harness import plugins
-
-        learners = [
-            (e, _canonical(plugins.learners, e.learner, e.options, f"learner '{e.label}'", self))
-            for e in grid.learners
-        ]
-        for corruption in (NO_CORRUPTION, *grid.corruptions):
-            if corruption == NO_CORRUPTION:
-                levels, corruption_options = [0], {}
-            else:
-                levels = [n for n in grid.n_corrupted if n > 0]
-                given = grid.corruption_options.get(corruption, {})
-                owner = f"corruption '{corruption}'"
-                corruption_options = _canonical(plugins.corruptions, corruption, given, owner, self)
-            if corruption == NO_CORRUPTION and 0 not in grid.n_corrupted:
-                continue
-            for n_corrupted in levels:
-                for n_clean in grid.n_clean:
-                    for entry, options in learners:
-                        yield Job(
-                            suite=self.name,
-                            env=env,
-                            label=entry.label,
-                            learner=entry.learner,
-                            learner_options=options,
-                            corruption=corruption,
-                            corruption_options=corruption_options,
-                            n_clean=n_clean,
-                            n_corrupted=n_corrupted,
-                            seed=seed,
-                            eval_episodes=grid.eval_episodes,
-                            env_step_budget=grid.env_step_budget,
-                        )
-
-
-def _check(call: Any, source: str) -> Any:
-    from harness.registry import RegistryError
-
-    try:
-        return call()
-    except (RegistryError, ValueError) as exc:
-        raise SpecError(f"{source}: {exc}") from exc
-
-
-def _canonical(registry: Any, name: str, given: Mapping[str, Any], owner: str, spec: SweepSpec):
-    """Convert option overrides to the plugin's option types (so keys do not depend on spelling)."""
-    cls = _check(lambda: registry.load(name), spec.source)
-    try:
-        built = options_as_dict(build_options(cls.Options, given, owner=owner))
-    except OptionError as exc:
-        raise SpecError(f"{spec.source}: {exc}") from exc
-    return {key: built[key] for key in sorted(given)}
-
-
-# Parsing ---------------------------------------------------------------------------------
+        """Return every job of the suite (see :func:`harness.sweep.jobs.expand_jobs`)."""
+        return expand_jobs(self.name, self.envs, self.grids, self.source)
 
 
 def _suggest(key: str, known: Iterable[str]) -> str:
@@ -391,9 +214,9 @@ def _parse_corruption_options(value: Any, where: str) -> dict[str, dict[str, Any
     return {name: dict(options) for name, options in value.items()}
 
 
-def _parse_grid(raw: Mapping[str, Any], learners: tuple[LearnerEntry, ...], where: str) -> _Grid:
+def _parse_grid(raw: Mapping[str, Any], learners: tuple[LearnerEntry, ...], where: str) -> Grid:
     settings = {**_GRID_DEFAULTS, **raw}
-    grid = _Grid(
+    grid = Grid(
         learners=learners,
         corruptions=_names(settings["corruptions"], "corruptions", where),
         corruption_options=_parse_corruption_options(settings["corruption_options"], where),
@@ -440,6 +263,12 @@ def spec_from_mapping(raw: Mapping[str, Any], *, source: str = "flags") -> Sweep
     learners = _parse_learners(raw.get("learners", []), source)
     if not learners:
         raise SpecError(f"{source}: no learners; add [learners.NAME] tables or --learners.")
+    reference = raw.get("reference")
+    if reference is not None and reference not in {e.learner for e in learners}:
+        raise SpecError(
+            f"{source}: 'reference' must be the registry name of one of the suite's learners "
+            f"({', '.join(sorted({e.learner for e in learners}))}), got {reference!r}."
+        )
     timeout = raw.get("job_timeout")
     if timeout is not None and (
         isinstance(timeout, bool) or not isinstance(timeout, int | float) or timeout <= 0
@@ -492,43 +321,3 @@ def spec_from_mapping(raw: Mapping[str, Any], *, source: str = "flags") -> Sweep
         raw=dict(raw),
         grids=grids,
     )
-
-
-# Finding suites ---------------------------------------------------------------------------
-
-
-def list_suites() -> list[str]:
-    """Return the names of the suites shipped in ``harness/suites/``."""
-    folder = resources.files("harness").joinpath(SUITES_DIR)
-    if not folder.is_dir():
-        return []
-    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
-
-
-def load_suite(name_or_path: str | Path) -> SweepSpec:
-    """Read a suite: a shipped one by name (``"quick"``) or a TOML file by path.
-
-    Raises:
-        SpecError: No such suite or file, invalid TOML, or an invalid suite.
-
-    """
-    text_path = str(name_or_path)
-    path = Path(text_path)
-    if path.suffix == ".toml" or path.exists() or "/" in text_path:
-        if not path.is_file():
-            raise SpecError(f"Suite file '{path}' does not exist.")
-        source, text = str(path), path.read_text()
-    else:
-        shipped = resources.files("harness").joinpath(SUITES_DIR, f"{text_path}.toml")
-        if not shipped.is_file():
-            known = list_suites()
-            raise SpecError(
-                f"No suite named '{text_path}'.{_suggest(text_path, known)} "
-                f"Shipped suites: {', '.join(known) or '(none)'}; or give a path to a .toml file."
-            )
-        source, text = f"suite '{text_path}' ({shipped})", shipped.read_text()
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{source}: invalid TOML: {exc}") from exc
-    return spec_from_mapping(raw, source=source)

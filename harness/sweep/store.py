@@ -15,7 +15,6 @@ and a store that another process is writing raises :class:`StoreLockedError`.
 from __future__ import annotations
 
 import contextlib
-import csv
 import fcntl
 import json
 import os
@@ -25,7 +24,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
-from harness.sweep.row import COLUMN_NAMES, COLUMNS, JSON_COLUMNS
+from harness.sweep.row import COLUMN_NAMES, COLUMNS, JSON_COLUMNS, rows_csv
 
 #: Bumped when the table layout changes incompatibly.
 FORMAT_VERSION = 1
@@ -295,7 +294,8 @@ class ResultsStore:
     def export_csv(self, out: str | Path) -> int:
         """Write every row to the CSV file ``out`` (atomically); return the number of rows.
 
-        JSON columns stay JSON text; missing values are empty cells.
+        The canonical CSV of :func:`harness.sweep.row.rows_csv`: JSON columns stay
+        JSON text, missing values are empty cells, rows are sorted by ``job_key``.
         """
         out = Path(out)
         rows = self.rows()
@@ -303,9 +303,7 @@ class ResultsStore:
         fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
         try:
             with os.fdopen(fd, "w", newline="") as f:
-                writer = csv.DictWriter(f, fieldnames=list(COLUMN_NAMES))
-                writer.writeheader()
-                writer.writerows(rows)
+                f.write(rows_csv(rows))
             os.replace(tmp, out)
         except BaseException:
             with contextlib.suppress(FileNotFoundError):

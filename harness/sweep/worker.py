@@ -15,8 +15,8 @@ import time
 import traceback
 from typing import Any
 
+from harness.sweep.jobs import Job
 from harness.sweep.row import failed_row, now, plugin_versions, spec_columns, to_json
-from harness.sweep.spec import Job
 
 #: Modules every job imports; workers import them before their first job, so
 #: that the import time counts neither toward a job's timeout nor its timings.

@@ -6,7 +6,7 @@ from collections import Counter
 
 import pytest
 
-from harness.sweep.spec import load_suite
+from harness.sweep.suites import load_suite
 
 
 def _shares(jobs) -> list[float]:

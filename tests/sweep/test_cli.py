@@ -14,8 +14,8 @@ import pytest
 
 from harness.cli import main
 from harness.sweep.row import TIMING_COLUMNS
-from harness.sweep.spec import load_suite
 from harness.sweep.store import read_rows
+from harness.sweep.suites import load_suite
 from harness.sweep.worker import run_job
 
 SUITE = """

@@ -5,14 +5,9 @@ import re
 
 import pytest
 
-from harness.sweep.spec import (
-    EVAL_SEED_OFFSET,
-    Job,
-    SpecError,
-    list_suites,
-    load_suite,
-    spec_from_mapping,
-)
+from harness.sweep.jobs import EVAL_SEED_OFFSET, Job
+from harness.sweep.spec import SpecError, spec_from_mapping
+from harness.sweep.suites import list_suites, load_suite
 
 
 def write(tmp_path, text):

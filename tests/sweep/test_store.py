@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
+from harness.sweep.jobs import Job
 from harness.sweep.row import COLUMN_NAMES, failed_row, now, to_json
-from harness.sweep.spec import Job
 from harness.sweep.store import (
     ResultsStore,
     StoreCorruptedError,

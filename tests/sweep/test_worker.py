@@ -6,8 +6,8 @@ import numpy as np
 
 from harness import plugins
 from harness.detection import detection_metrics
+from harness.sweep.jobs import Job
 from harness.sweep.row import COLUMN_NAMES, TIMING_COLUMNS
-from harness.sweep.spec import Job
 from harness.sweep.worker import run_job
 
 

@@ -55,8 +55,8 @@ def run(args: argparse.Namespace) -> int:
     from harness.leaderboard.rows import read_store
     from harness.sweep.executors import WorkerStartupError
     from harness.sweep.runner import print_summary, run_sweep
-    from harness.sweep.spec import load_suite
     from harness.sweep.store import StoreError
+    from harness.sweep.suites import load_suite
 
     console = Console()
     try:
@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
         # file (other budgets, say) may share the store and the suite name.
         keys = {job.key for job in spec.jobs()}
         rows = [row for row in read_store(store) if row["job_key"] in keys]
-        written = write_leaderboard(rows, str(store), out, args.gridworld)
+        written = write_leaderboard(rows, str(store), out, args.gridworld, spec.reference)
     except (StoreError, OSError, ValueError, WorkerStartupError) as exc:
         # SpecError, RowError and GridworldTableError are ValueErrors naming file and field.
         print(f"harness bench: error: {exc}", file=sys.stderr)

@@ -60,13 +60,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Corrupt the dataset and write it; exit 2 on a bad argument or dataset."""
     from harness import plugins
-    from harness.demos import load, save
+    from harness.demos import load, read_env_name, save
     from harness.registry import RegistryError
 
     try:
         corruption = plugins.make_corruption(args.corruption, parse_assignments(args.opt))
-        demos = load(args.demos, plugins.get_env(args.env) if args.env else None)
-        spec = plugins.get_env(demos.env)
+        spec = plugins.get_env(args.env or read_env_name(args.demos))
+        demos = load(args.demos, spec)
         out = corruption.apply(demos, spec, args.count, seed=args.seed, replace=args.replace)
         save(out, args.out, overwrite=args.force)
     except (RegistryError, ValueError, FileExistsError) as exc:

@@ -32,6 +32,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--suite", help="the suite to report, when the rows hold several")
     parser.add_argument("--out", type=Path, required=True, help="the directory to write")
     parser.add_argument(
+        "--reference",
+        metavar="LEARNER",
+        help="registry name of the learner compared with every other one (default: the "
+        "shipped suite's reference, else the first learner label's learner)",
+    )
+    parser.add_argument(
         "--gridworld",
         type=Path,
         help="RM-ENT grid-world results JSON (default: OUT/gridworld_paper.json if present)",
@@ -77,14 +83,49 @@ def gridworld_document(path: Path | None, out: Path) -> dict[str, Any] | None:
     return gridworld_paper.load(path)
 
 
+def suite_reference(rows: Sequence[dict[str, Any]]) -> str | None:
+    """Return the reference learner of the shipped suite the rows belong to, if it is shipped."""
+    from harness.sweep.suites import list_suites, load_suite
+
+    name = str(rows[0]["suite"])
+    return load_suite(name).reference if name in list_suites() else None
+
+
 def write_leaderboard(
-    rows: Sequence[dict[str, Any]], source: str, out: Path, gridworld: Path | None
+    rows: Sequence[dict[str, Any]],
+    source: str,
+    out: Path,
+    gridworld: Path | None,
+    reference: str | None = None,
 ) -> list[Path]:
-    """Render the rows' leaderboard into ``out``; return the files written."""
+    """Render the rows' leaderboard into ``out``; return the files written.
+
+    Args:
+        rows: The raw rows of one suite.
+        source: Where they come from, for messages.
+        out: The directory to write.
+        gridworld: The grid-world results file to render, if any.
+        reference: The learner compared with the others; by default the
+            shipped suite's reference, else the learner of the first label.
+
+    """
     from harness.leaderboard import report
 
+    default = suite_reference(rows)
+    if default is None:
+        first = min(rows, key=lambda row: (str(row.get("label") or row["learner"]), row["job_key"]))
+        default_reference, is_default = str(first["learner"]), False
+    else:
+        default_reference, is_default = default, True
+    chosen = reference or default_reference
     document = gridworld_document(gridworld, out)
-    files = report.render(rows, source=source, gridworld=document)
+    files = report.render(
+        rows,
+        source=source,
+        gridworld=document,
+        reference_learner=chosen,
+        reference_is_default=is_default and chosen == default_reference,
+    )
     return report.write(files, out)
 
 
@@ -103,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
                 raise FileNotFoundError(f"No rows CSV at {args.rows}.")
             rows = read_csv(args.rows)
         rows = select_suite(rows, args.suite, source)
-        written = write_leaderboard(rows, source, args.out, args.gridworld)
+        written = write_leaderboard(rows, source, args.out, args.gridworld, args.reference)
     except (StoreError, OSError, ValueError) as exc:
         # RowError and GridworldTableError are ValueErrors naming the file, row and field.
         print(f"harness leaderboard: error: {exc}", file=sys.stderr)

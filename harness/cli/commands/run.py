@@ -99,7 +99,8 @@ def _dotted(pairs: list[str], flag: str) -> dict[str, dict[str, str]]:
 
 def build_spec(args: argparse.Namespace) -> Any:
     """Return the :class:`~harness.sweep.spec.SweepSpec` the arguments describe."""
-    from harness.sweep.spec import SpecError, load_suite, spec_from_mapping
+    from harness.sweep.spec import SpecError, spec_from_mapping
+    from harness.sweep.suites import load_suite
 
     learner_options = _dotted(args.opt, "--opt")
     corruption_options = _dotted(args.corruption_opt, "--corruption-opt")
