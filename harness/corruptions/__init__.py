@@ -15,7 +15,7 @@ Each is registered in the entry-point group ``harness.corruptions`` (see
   action wrong with probability ``p``.
 
 The add and replace mechanics, input immutability and the labels live in
-:class:`harness.corruption.Corruption`; :mod:`~harness.corruptions.base` holds
+:class:`harness.corruption.Corruption`; :mod:`~harness.corruptions.kinds` holds
 the two kinds (relabel expert states, roll out a wrong policy) and
 :mod:`~harness.corruptions.policies` the wrong policies rolled out.
 """

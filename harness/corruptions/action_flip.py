@@ -27,7 +27,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from harness.corruptions.base import RelabelCorruption, resolve_permutation
+from harness.corruptions.kinds import RelabelCorruption, resolve_permutation
 
 
 @dataclass(frozen=True)

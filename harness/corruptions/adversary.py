@@ -28,7 +28,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
-from harness.corruptions.base import RolloutCorruption, resolve_permutation
+from harness.corruptions.kinds import RolloutCorruption, resolve_permutation
 from harness.corruptions.policies import PermutedPolicy
 from harness.envs.spec import EnvSpec
 from harness.policy import Policy

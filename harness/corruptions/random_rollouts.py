@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from harness.corruptions.base import RolloutCorruption
+from harness.corruptions.kinds import RolloutCorruption
 from harness.corruptions.policies import UniformPolicy
 from harness.envs.spec import EnvSpec
 from harness.policy import Policy

@@ -22,7 +22,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from harness.corruptions.base import RelabelCorruption
+from harness.corruptions.kinds import RelabelCorruption
 from harness.options import OptionError
 
 

@@ -11,7 +11,7 @@ import pytest
 from harness import Demonstrations, plugins
 from harness.corruption import Corrupted, Corruption
 from harness.corruptions.action_flip import ActionFlip
-from harness.corruptions.base import RelabelCorruption
+from harness.corruptions.kinds import RelabelCorruption
 from harness.corruptions.random_rollouts import RandomRollouts
 from harness.demos import episode_seeds, generate, rollouts
 from harness.envs.spec import EnvSpec

@@ -11,8 +11,9 @@ import pytest
 from harness import plugins
 from harness.cli import main
 from harness.demos import generate
-from harness.envs import experts
-from harness.envs.experts import BARS, RECIPES, ObsNormalization, SB3Expert
+from harness.envs import expert_training, experts
+from harness.envs.expert_training import RECIPES
+from harness.envs.experts import BARS, ObsNormalization, SB3Expert
 
 
 @pytest.mark.parametrize("name", sorted(RECIPES))
@@ -88,7 +89,7 @@ def test_obs_normalization_matches_vecnormalize() -> None:
 def test_train_writes_a_loadable_expert_and_its_record(tmp_path) -> None:
     spec = plugins.get_env("acrobot")
     recipe = dataclasses.replace(RECIPES["acrobot"], n_timesteps=256, hyperparams={"n_steps": 128})
-    record = experts.train(spec, recipe, folder=tmp_path, eval_episodes=1)
+    record = expert_training.train(spec, recipe, folder=tmp_path, eval_episodes=1)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["acrobot.json", "acrobot.zip"]
     assert record["recipe"]["n_timesteps"] == 256 and record["torch_threads"] == 1
     assert len(record["obs_normalization"]["mean"]) == 6

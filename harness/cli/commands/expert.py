@@ -1,7 +1,7 @@
 """``harness expert``: train the RL experts, check them against their bars, measure references.
 
 * ``harness expert train ENV`` trains the expert of ``ENV`` by its recipe
-  (:data:`harness.envs.experts.RECIPES`) and writes ``ENV.zip`` and
+  (:data:`harness.envs.expert_training.RECIPES`) and writes ``ENV.zip`` and
   ``ENV.json`` into the package's expert folder (or ``--out DIR``).
 * ``harness expert check`` evaluates every expert from its stored files,
   greedily over 100 episodes, and exits 1 if one falls below its bar.
@@ -20,7 +20,8 @@ HELP = "Train the RL experts, check them against their bars, or measure referenc
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the actions of ``harness expert`` and their options."""
-    from harness.envs.experts import BARS, RECIPES
+    from harness.envs.expert_training import RECIPES
+    from harness.envs.experts import BARS
 
     actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     train = actions.add_parser(
@@ -59,12 +60,12 @@ def _train(args: argparse.Namespace) -> int:
     import dataclasses
 
     from harness import plugins
-    from harness.envs import experts
+    from harness.envs import expert_training, experts
 
-    recipe = experts.RECIPES[args.env]
+    recipe = expert_training.RECIPES[args.env]
     if args.seed is not None:
         recipe = dataclasses.replace(recipe, seed=args.seed)
-    record = experts.train(
+    record = expert_training.train(
         plugins.get_env(args.env), recipe, folder=args.out, verbose=int(args.verbose)
     )
     zip_path, _ = experts.expert_paths(args.env, args.out)
