@@ -28,8 +28,9 @@ from typing import Any
 
 from harness.leaderboard import gridworld_paper, plots, tables
 from harness.leaderboard.aggregate import Board, Leaderboard, aggregate
-from harness.leaderboard.rows import parse_rows, rows_csv
+from harness.leaderboard.rows import parse_rows
 from harness.leaderboard.stats import DEFAULT_REPS, SHARE_RANGE
+from harness.sweep.row import rows_csv
 
 ROWS_FILE = "rows.csv"
 GRIDWORLD_FILE = "gridworld_paper.json"

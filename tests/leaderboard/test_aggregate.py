@@ -18,7 +18,7 @@ def _board(leaderboard, corruption):
 
 
 def test_boards_share_the_zero_level_of_their_environment(suite_rows) -> None:
-    leaderboard = aggregate(parse_rows(suite_rows, "t"), reps=REPS)
+    leaderboard = aggregate(parse_rows(suite_rows, "t"), reference_learner="rment", reps=REPS)
     assert [(b.env, b.corruption, b.n_clean) for b in leaderboard.boards] == [
         ("mountaincar", "action-flip", 4),
         ("mountaincar", "random", 4),
@@ -29,7 +29,9 @@ def test_boards_share_the_zero_level_of_their_environment(suite_rows) -> None:
 
 
 def test_cells_hold_iqm_n_and_raw_return(suite_rows) -> None:
-    board = _board(aggregate(parse_rows(suite_rows, "t"), reps=REPS), "random")
+    board = _board(
+        aggregate(parse_rows(suite_rows, "t"), reference_learner="rment", reps=REPS), "random"
+    )
     cell = board.cells[("bc", Level(4, 4))]
     # Seeds score 0.2 - 0.01, 0.2, 0.2 + 0.01: IQM of three is their mean.
     assert cell.normalized.value == pytest.approx(0.2)
@@ -39,7 +41,9 @@ def test_cells_hold_iqm_n_and_raw_return(suite_rows) -> None:
 
 
 def test_rows_are_ranked_by_robustness(suite_rows) -> None:
-    board = _board(aggregate(parse_rows(suite_rows, "t"), reps=REPS), "action-flip")
+    board = _board(
+        aggregate(parse_rows(suite_rows, "t"), reference_learner="rment", reps=REPS), "action-flip"
+    )
     # Straight lines: RM-ENT from 1.0 to 0.9 (mean 0.95), BC from 0.9 to 0.2 (mean 0.55).
     assert board.learners == ("rment", "bc")
     assert board.scores["rment"].value == pytest.approx(0.95)
@@ -49,14 +53,19 @@ def test_rows_are_ranked_by_robustness(suite_rows) -> None:
 
 def test_failed_rows_are_counted_not_averaged(suite_rows, make_row) -> None:
     failed = make_row(label="bc", corruption="random", n_corrupted=4, seed=3, status="failed")
-    board = _board(aggregate(parse_rows([*suite_rows, failed], "t"), reps=REPS), "random")
+    board = _board(
+        aggregate(parse_rows([*suite_rows, failed], "t"), reference_learner="rment", reps=REPS),
+        "random",
+    )
     cell = board.cells[("bc", Level(4, 4))]
     assert (cell.n, cell.failed) == (3, 1)
     assert cell.normalized.value == pytest.approx(0.2)
 
 
 def test_detection_is_averaged_where_defined(suite_rows) -> None:
-    board = _board(aggregate(parse_rows(suite_rows, "t"), reps=REPS), "action-flip")
+    board = _board(
+        aggregate(parse_rows(suite_rows, "t"), reference_learner="rment", reps=REPS), "action-flip"
+    )
     assert {d.learner for d in board.detection} == {"rment"}
     zero, two, _ = board.detection
     assert zero.level == Level(4, 0) and zero.n == 3 and math.isnan(zero.precision)
@@ -66,14 +75,16 @@ def test_detection_is_averaged_where_defined(suite_rows) -> None:
 
 
 def test_improvement_of_rment_over_each_baseline(suite_rows) -> None:
-    board = _board(aggregate(parse_rows(suite_rows, "t"), reps=REPS), "action-flip")
+    board = _board(
+        aggregate(parse_rows(suite_rows, "t"), reference_learner="rment", reps=REPS), "action-flip"
+    )
     (improvement,) = board.improvements
     assert (improvement.learner, improvement.baseline, improvement.levels) == ("rment", "bc", 3)
     assert improvement.probability.value == 1.0
 
 
 def test_costs_references_and_provenance(suite_rows) -> None:
-    leaderboard = aggregate(parse_rows(suite_rows, "t"), reps=REPS)
+    leaderboard = aggregate(parse_rows(suite_rows, "t"), reference_learner="rment", reps=REPS)
     rment = next(c for c in leaderboard.costs if c.learner == "rment")
     # 3 runs at level 0 (0 steps), 6 at 2 corrupted (200), 6 at 4 corrupted (400).
     assert rment.runs == 15
@@ -92,9 +103,14 @@ def test_costs_references_and_provenance(suite_rows) -> None:
 
 
 def test_a_new_learner_leaves_other_intervals_unchanged(suite_rows, make_row) -> None:
-    before = _board(aggregate(parse_rows(suite_rows, "t"), reps=REPS), "random")
+    before = _board(
+        aggregate(parse_rows(suite_rows, "t"), reference_learner="rment", reps=REPS), "random"
+    )
     extra = [make_row(label="fem", seed=s, normalized=0.3 * s) for s in range(3)]
-    after = _board(aggregate(parse_rows([*suite_rows, *extra], "t"), reps=REPS), "random")
+    after = _board(
+        aggregate(parse_rows([*suite_rows, *extra], "t"), reference_learner="rment", reps=REPS),
+        "random",
+    )
     assert after.cells[("bc", Level(4, 2))] == before.cells[("bc", Level(4, 2))]
     assert after.scores["rment"] == before.scores["rment"]
     # fem ran only at share 0: no score, ranked last.
@@ -105,9 +121,9 @@ def test_a_new_learner_leaves_other_intervals_unchanged(suite_rows, make_row) ->
 def test_rows_of_several_suites_are_refused(make_row) -> None:
     rows = [make_row(suite="a"), make_row(suite="b")]
     with pytest.raises(ValueError, match=re.escape("several suites (a, b); make one leaderboard")):
-        aggregate(parse_rows(rows, "t"))
+        aggregate(parse_rows(rows, "t"), reference_learner="rment")
 
 
 def test_no_rows_is_an_error() -> None:
     with pytest.raises(ValueError, match=re.escape("No result rows to make a leaderboard from.")):
-        aggregate([])
+        aggregate([], reference_learner="rment")

@@ -46,3 +46,20 @@ def test_bench_runs_the_suite_and_writes_its_leaderboard(tmp_path: Path) -> None
 def test_bench_reports_a_bad_suite(tmp_path: Path, capsys) -> None:
     assert main(["bench", "--suite", str(tmp_path / "missing.toml")]) == 2
     assert f"Suite file '{tmp_path / 'missing.toml'}' does not exist." in capsys.readouterr().err
+
+
+def test_leaderboard_reference_flag_names_the_compared_learner(tmp_path) -> None:
+    from harness.cli import main
+
+    rows = Path(__file__).parents[2] / "leaderboards" / "quick" / "rows.csv"
+    assert (
+        main(
+            ["leaderboard", "--rows", str(rows), "--out", str(tmp_path / "lb"), "--reference", "bc"]
+        )
+        == 0
+    )
+    readme = (tmp_path / "lb" / "README.md").read_text()
+    assert "Probability of improvement of bc" in readme
+    assert "--reference bc --out ." in readme
+    lines = (tmp_path / "lb" / "improvement.csv").read_text().splitlines()[1:]
+    assert lines and all(line.split(",")[3] == "bc" for line in lines)

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from harness.cli.commands.leaderboard import suite_reference
 from harness.leaderboard import gridworld_paper, report
 from harness.leaderboard.rows import read_csv
 
@@ -27,10 +28,13 @@ def test_the_quick_and_paper_leaderboards_are_committed() -> None:
 @pytest.mark.parametrize("folder", _committed(), ids=lambda path: path.name)
 def test_committed_leaderboard_regenerates_byte_for_byte(folder: Path) -> None:
     gridworld = folder / report.GRIDWORLD_FILE
+    rows = read_csv(folder / report.ROWS_FILE)
     files = report.render(
-        read_csv(folder / report.ROWS_FILE),
+        rows,
         source=str(folder / report.ROWS_FILE),
         gridworld=gridworld_paper.load(gridworld) if gridworld.is_file() else None,
+        # As `harness leaderboard` chooses it: the shipped suite's reference.
+        reference_learner=suite_reference(rows),
     )
     on_disk = sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
     assert on_disk == sorted(files)

@@ -14,7 +14,7 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 def test_same_board_gives_identical_png_bytes(suite_rows) -> None:
-    board = aggregate(parse_rows(suite_rows, "t"), reps=200).boards[0]
+    board = aggregate(parse_rows(suite_rows, "t"), reference_learner="rment", reps=200).boards[0]
     colors = plots.learner_colors(["bc", "rment"])
     first = plots.board_png(board, colors)
     assert first == plots.board_png(board, colors)
@@ -22,7 +22,7 @@ def test_same_board_gives_identical_png_bytes(suite_rows) -> None:
 
 
 def test_png_carries_no_software_version(suite_rows) -> None:
-    board = aggregate(parse_rows(suite_rows, "t"), reps=200).boards[0]
+    board = aggregate(parse_rows(suite_rows, "t"), reference_learner="rment", reps=200).boards[0]
     png = plots.board_png(board, plots.learner_colors(["bc", "rment"]))
     assert b"Software" not in png and b"matplotlib" not in png.lower()
     image = Image.open(io.BytesIO(png))

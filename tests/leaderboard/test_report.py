@@ -10,7 +10,7 @@ import pytest
 
 from harness.cli import main
 from harness.leaderboard import report
-from harness.leaderboard.rows import rows_csv
+from harness.sweep.row import rows_csv
 from harness.sweep.store import ResultsStore
 
 EXPECTED_FILES = [
@@ -47,13 +47,13 @@ def rows_file(suite_rows, tmp_path) -> Path:
 
 
 def test_render_lists_every_file_and_is_deterministic(suite_rows) -> None:
-    files = report.render(suite_rows)
+    files = report.render(suite_rows, reference_learner="rment")
     assert list(files) == EXPECTED_FILES
-    assert report.render(list(reversed(suite_rows))) == files
+    assert report.render(list(reversed(suite_rows)), reference_learner="rment") == files
 
 
 def test_readme_states_commands_normalization_budgets_and_versions(suite_rows) -> None:
-    readme = report.render(suite_rows)["README.md"].decode()
+    readme = report.render(suite_rows, reference_learner="rment")["README.md"].decode()
     assert readme.startswith("# Leaderboard: suite `test`\n")
     assert "`harness bench --suite test`" in readme
     assert "`harness leaderboard --rows rows.csv --out .`" in readme
@@ -141,3 +141,18 @@ def test_stale_board_files_are_removed(rows_file, tmp_path) -> None:
     (out / "plots" / "old--board.png").write_bytes(b"old")
     assert main(["leaderboard", "--rows", str(rows_file), "--out", str(out)]) == 0
     assert not (out / "plots" / "old--board.png").exists()
+
+
+def test_the_reference_learner_is_a_parameter_not_rment(suite_rows) -> None:
+    # A plugin author compares their learner with the others: any learner can be the reference.
+    files = report.render(suite_rows, reference_learner="bc")
+    assert "Probability of improvement of bc" in files["README.md"].decode()
+    improvement = files["improvement.csv"].decode().splitlines()
+    assert len(improvement) > 1
+    assert all(
+        line.split(",")[improvement[0].split(",").index("learner")] == "bc"
+        for line in improvement[1:]
+    )
+    # Not the suite's own reference: the regeneration command names it.
+    named = report.render(suite_rows, reference_learner="bc", reference_is_default=False)
+    assert "--reference bc --out ." in named["README.md"].decode()

@@ -11,6 +11,7 @@ import pytest
 
 from harness.leaderboard import rows
 from harness.leaderboard.rows import RowError
+from harness.sweep.row import rows_csv
 
 
 def _as_csv_row(raw: dict) -> dict[str, str]:
@@ -73,7 +74,7 @@ def test_duplicate_job_keys_are_an_error(make_row) -> None:
 
 def test_rows_csv_is_sorted_and_round_trips(make_row, tmp_path) -> None:
     raw = [make_row(seed=1), make_row(seed=0, normalized=0.123456789)]
-    text = rows.rows_csv(raw)
+    text = rows_csv(raw)
     header = next(csv.reader(io.StringIO(text)))
     assert header[: len(rows.COLUMNS)] == list(rows.COLUMNS)
     assert header[len(rows.COLUMNS) :] == sorted(set(raw[0]) - set(rows.COLUMNS))
@@ -82,7 +83,7 @@ def test_rows_csv_is_sorted_and_round_trips(make_row, tmp_path) -> None:
     again = rows.read_csv(path)
     assert [r["seed"] for r in again] == ["0", "1"]
     assert again[0]["normalized_return"] == "0.123456789"
-    assert rows.rows_csv(again) == text
+    assert rows_csv(again) == text
 
 
 def test_read_csv_rejects_a_file_without_the_columns(tmp_path) -> None:

@@ -18,7 +18,7 @@ REPS = 300
 
 @pytest.fixture
 def leaderboard(suite_rows):
-    return aggregate(parse_rows(suite_rows, "t"), reps=REPS)
+    return aggregate(parse_rows(suite_rows, "t"), reference_learner="rment", reps=REPS)
 
 
 @pytest.mark.parametrize(
@@ -60,7 +60,9 @@ def test_returns_table_has_ranked_learners_levels_and_cells(leaderboard) -> None
 
 def test_failed_runs_show_in_the_cell(suite_rows, make_row) -> None:
     failed = make_row(label="bc", corruption="random", n_corrupted=4, seed=3, status="failed")
-    board = aggregate(parse_rows([*suite_rows, failed], "t"), reps=REPS).boards[1]
+    board = aggregate(
+        parse_rows([*suite_rows, failed], "t"), reference_learner="rment", reps=REPS
+    ).boards[1]
     assert "N=3, 1 failed<br>" in tables.returns_markdown(board)
 
 
@@ -79,7 +81,9 @@ def test_board_slugs_add_clean_counts_only_when_needed(suite_rows, make_row) -> 
         make_row(label="bc", n_clean=8, corruption="random", n_corrupted=k, seed=0)
         for k in (0, 4, 8)
     ]
-    leaderboard = aggregate(parse_rows([*suite_rows, *extra], "t"), reps=REPS)
+    leaderboard = aggregate(
+        parse_rows([*suite_rows, *extra], "t"), reference_learner="rment", reps=REPS
+    )
     assert tables.board_slugs(leaderboard.boards) == [
         "mountaincar--action-flip",
         "mountaincar--random--4clean",

@@ -194,3 +194,12 @@ def test_finding_suites(tmp_path):
     bad = write(tmp_path, 'name = "x"\nenvs = [\n')
     with pytest.raises(SpecError, match=re.escape(f"{bad}: invalid TOML:")):
         load_suite(bad)
+
+
+def test_the_reference_learner_is_a_suite_key_defaulting_to_the_first_learner():
+    base = {"name": "s", "envs": ["gridworld"], "learners": ["bc", "rment"]}
+    assert spec_from_mapping(base).reference == "bc"
+    assert spec_from_mapping({**base, "reference": "rment"}).reference == "rment"
+    assert load_suite("paper").reference == "rment"
+    with pytest.raises(SpecError, match=re.escape("'reference' must be the registry name")):
+        spec_from_mapping({**base, "reference": "fem"})

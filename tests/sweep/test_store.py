@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from harness.sweep.jobs import Job
-from harness.sweep.row import COLUMN_NAMES, failed_row, now, to_json
+from harness.sweep.row import COLUMN_NAMES, DOCUMENTED_COLUMNS, failed_row, now, to_json
 from harness.sweep.store import (
     ResultsStore,
     StoreCorruptedError,
@@ -64,8 +64,11 @@ def test_export_writes_every_column(tmp_path):
     with (tmp_path / "out" / "rows.csv").open() as f:
         reader = csv.DictReader(f)
         rows = list(reader)
-    assert tuple(reader.fieldnames) == COLUMN_NAMES
-    assert [(r["seed"], r["status"], r["mean_return"]) for r in rows] == [
+    # The one CSV writer's order (harness.sweep.row.rows_csv): the shared format's
+    # columns, then the later ones alphabetically.
+    later = sorted(set(COLUMN_NAMES) - set(DOCUMENTED_COLUMNS))
+    assert tuple(reader.fieldnames) == (*DOCUMENTED_COLUMNS, *later)
+    assert sorted((r["seed"], r["status"], r["mean_return"]) for r in rows) == [
         ("0", "ok", "-8.0"),
         ("1", "failed", ""),
     ]

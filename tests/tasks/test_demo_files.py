@@ -13,7 +13,7 @@ import pytest
 from imitation.data import serialize
 from imitation.data.types import TrajectoryWithRew
 
-from harness import demos
+from harness import demos, plugins
 from harness.cli import main
 from harness.dataset import Demonstrations
 from harness.demos import DatasetError
@@ -205,7 +205,7 @@ def test_wrong_observation_shape_for_the_task(tmp_path, mc_demos) -> None:
         "(shape (2,))."
     )
     with pytest.raises(DatasetError, match=re.escape(message)):
-        demos.load(path)
+        demos.load(path, plugins.get_env("mountaincar"))
 
 
 def test_inconsistent_shapes_between_trajectories(tmp_path, mc_demos) -> None:
@@ -228,7 +228,7 @@ def test_action_outside_the_action_space(tmp_path, mc_demos) -> None:
         "value 3 at step 3 is outside Discrete(3)."
     )
     with pytest.raises(DatasetError, match=re.escape(message)):
-        demos.load(path)
+        demos.load(path, plugins.get_env("mountaincar"))
 
 
 def test_empty_trajectory_written_by_another_tool(tmp_path, mc_demos) -> None:
