@@ -72,8 +72,9 @@ def test_export_writes_every_column(tmp_path):
         ("0", "ok", "-8.0"),
         ("1", "failed", ""),
     ]
-    assert rows[1]["traceback"].endswith("ValueError: x")
-    assert json.loads(rows[0]["versions"])["harness"] == "0.1.0"
+    by_seed = {r["seed"]: r for r in rows}
+    assert by_seed["1"]["traceback"].endswith("ValueError: x")
+    assert json.loads(by_seed["0"]["versions"])["harness"] == "0.1.0"
 
 
 def test_a_file_that_is_not_sqlite_is_refused_and_untouched(tmp_path):
