@@ -126,8 +126,17 @@ class BeatsUniform:
         return 2**n_demos - 1
 
     def neighbours(self, weights: np.ndarray) -> list[np.ndarray]:
-        """None: the restarts, not local moves, deal with this step's local optima."""
+        """None: the restarts and the exchange pass deal with this step's local optima."""
         return []
+
+    def swaps(self, weights: np.ndarray, scores: np.ndarray) -> Iterator[np.ndarray]:
+        """Add or drop one demonstration (never all): this step's one-move neighbourhood."""
+        order = np.argsort(np.where(weights > 0, scores, -scores), kind="stable")
+        for d in order:
+            toggled = weights.copy()
+            toggled[d] = 1.0 - toggled[d]
+            if toggled.any():
+                yield toggled
 
     def vertices(self, n_demos: int) -> Iterator[np.ndarray]:
         """Non-empty subsets by size, then lexicographically."""

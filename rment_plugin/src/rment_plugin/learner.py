@@ -70,7 +70,11 @@ class RMENTOptions:
             can fit a wrong demonstration in the states only it visits
             (on MountainCar, 5 of 6 flipped demonstrations beat chance with
             1e-5), while a smoother one has to agree with the majority there.
-        restarts: Most single-demonstration starts of the alternation.
+        restarts: Most single-demonstration starts of the alternation (every
+            demonstration is a start up to this many; a seeded sample beyond,
+            so the fit time stays linear in the data). Each start is screened
+            with cheap loose fits first, and the best end point is followed by
+            the exchange pass (:mod:`rment_plugin.solver`).
         exact_limit: Enumerate every candidate weight vertex (exact global
             optimum) when there are at most this many.
         tol: L-BFGS tolerance on the relative decrease and the gradient.
@@ -89,7 +93,7 @@ class RMENTOptions:
     M: int | float | str = "auto"
     l2: float = 1e-5
     select_l2: float = 1e-3
-    restarts: int = 10
+    restarts: int = 20
     exact_limit: int = 512
     tol: float = 1e-8
     max_iter: int = 1000
@@ -156,7 +160,8 @@ class RMENT(Learner):
     chosen or given), ``M_option``, ``objective``, ``method`` (``enumeration``
     or ``alternation``), ``starts`` and ``screened_out`` (restarts tried and
     dropped after screening), ``rounds``, ``inner_fits``, ``iterations``
-    (L-BFGS, over all fits), ``unconverged``, ``n_transitions``,
+    (L-BFGS, over all fits), ``unconverged``, ``swaps`` (improving
+    exchanges of the final exchange pass), ``n_transitions``,
     ``n_select_features`` and ``n_features`` (of the two feature maps),
     ``solves`` (how often the weights were chosen while the feature maps were
     refitted to the trusted demonstrations, at most ``MAX_SOLVES``), and
@@ -235,6 +240,7 @@ class RMENT(Learner):
             "inner_fits": solution.inner_fits,
             "iterations": solution.iterations,
             "unconverged": solution.unconverged,
+            "swaps": solution.swaps,
             "n_transitions": int(len(data.actions)),
             "n_select_features": data.n_features,
             "n_features": policy_data.n_features,

@@ -25,6 +25,16 @@ optimum is a vertex of the capped simplex for every ``Λ``, the global optimum
 is the best inner fit over all vertices; when there are at most
 ``exact_limit`` of them the search enumerates them all and is exact.
 
+The alternation's fixed points need not be *swap-optimal* for an integer
+``M``: exchanging one trusted demonstration for an untrusted one and
+refitting can lower the objective although no single top-M step proposes it
+(the ranking under the current ``Λ`` changes only after the refit). So the
+best end point is followed by an exchange pass (:meth:`Search._exchange`):
+every one-swap neighbour is tried, each screened first with a loose fit
+whose lower bound must beat the incumbent, and the first improving swap is
+taken and the alternation resumed, until no swap improves. The returned
+point is then optimal against every vertex one swap away.
+
 The search is written against a :class:`WeightStep` so that the automatic
 choice of ``M`` (:mod:`rment_plugin.auto_m`) reuses it with a different
 ``w``-step. Inner fits are cached per weight vector: different starts that
@@ -72,7 +82,7 @@ class SearchSettings:
     tol: float = 1e-8
     max_iter: int = 1000
     max_rounds: int = 50
-    restarts: int = 10
+    restarts: int = 20
     exact_limit: int = 512
 
 
@@ -101,6 +111,10 @@ class WeightStep(Protocol):
 
     def neighbours(self, weights: np.ndarray) -> list[np.ndarray]:
         """Return vertices next to ``weights`` that the alternation alone cannot reach."""
+        ...
+
+    def swaps(self, weights: np.ndarray, scores: np.ndarray) -> Iterator[np.ndarray]:
+        """Yield the vertices one exchange away from ``weights``, likeliest improvements first."""
         ...
 
 
@@ -160,6 +174,22 @@ class TopM:
             moves.append(moved)
         return moves
 
+    def swaps(self, weights: np.ndarray, scores: np.ndarray) -> Iterator[np.ndarray]:
+        """Exchange one whole weight with one zero weight (integer or fractional ``M``).
+
+        Ordered so that the likeliest improvements come first: the worst-scored
+        trusted demonstration against the best-scored untrusted one.
+        """
+        trusted = np.flatnonzero(weights >= 1.0 - 1e-12)
+        dropped = np.flatnonzero(weights <= 1e-12)
+        trusted = trusted[np.argsort(scores[trusted], kind="stable")]
+        dropped = dropped[np.argsort(-scores[dropped], kind="stable")]
+        for i in trusted:
+            for j in dropped:
+                swapped = weights.copy()
+                swapped[i], swapped[j] = 0.0, 1.0
+                yield swapped
+
     def vertices(self, n_demos: int) -> Iterator[np.ndarray]:
         """Every ``floor(M)``-subset, times every position of the fractional weight."""
         whole = math.floor(self.m + 1e-12)
@@ -193,6 +223,7 @@ class Solution:
         inner_fits: Inner problems solved (exact and loose).
         iterations: L-BFGS iterations over all inner fits.
         unconverged: Exact inner fits that stopped before meeting the tolerance.
+        swaps: Improving exchanges the exchange pass made (0 when enumerating).
 
     """
 
@@ -207,6 +238,7 @@ class Solution:
     inner_fits: int
     iterations: int
     unconverged: int
+    swaps: int = 0
 
     @property
     def mass(self) -> float:
@@ -236,6 +268,7 @@ class Search:
         self._iterations = 0
         self._unconverged = 0
         self._rounds = 0
+        self._swaps = 0
 
     def fit(self, weights: np.ndarray, start: np.ndarray | None) -> InnerFit:
         """Solve (or recall) the inner problem of ``weights``, normalized to ``w / Σ w``."""
@@ -325,7 +358,35 @@ class Search:
             candidate = self._alternate(weights, loose.params)
             if candidate[0] < best[0] - 1e-12:
                 best = candidate
+        best = self._exchange(best)
         return self._solution(best, method="alternation", starts=1 + len(singles))
+
+    def _exchange(
+        self, best: tuple[float, np.ndarray, InnerFit]
+    ) -> tuple[float, np.ndarray, InnerFit]:
+        """Take improving one-swap moves (then resume alternating) until none improves.
+
+        A swap is fitted exactly only when a loose fit's lower bound (its value
+        minus its suboptimality bound) is below the incumbent's value; the
+        bound is exact, so skipping cannot miss an improving swap.
+        """
+        improved = True
+        while improved:
+            improved = False
+            value, weights, fit = best
+            scores = demo_scores(self.data, fit.params)
+            for swapped in self.step.swaps(weights, scores):
+                loose = self.loose_fit(swapped, fit.params)
+                lower_bound = dataclasses.replace(loose, value=loose.value - loose.suboptimality)
+                if self.step.objective(swapped, lower_bound) >= value - 1e-12:
+                    continue
+                exact = self.fit(swapped, loose.params)
+                if self.step.objective(swapped, exact) < value - 1e-12:
+                    self._swaps += 1
+                    best = self._alternate(swapped, exact.params)
+                    improved = True
+                    break
+        return best
 
     def _select(self, fit: InnerFit) -> np.ndarray:
         return self.step.select(demo_scores(self.data, fit.params), fit.params)
@@ -392,6 +453,7 @@ class Search:
             inner_fits=len(self._cache) + len(self._loose_cache),
             iterations=self._iterations,
             unconverged=self._unconverged,
+            swaps=self._swaps,
         )
 
 
