@@ -211,3 +211,38 @@ class FourierFeatures(FeatureMap):
     def n_features(self) -> int:
         """Number of random features (plus one for the bias)."""
         return self.n_components + int(self.bias)
+
+
+@dataclass(frozen=True)
+class LinearFeatures(FeatureMap):
+    """The standardized raw observation, flattened, with a constant feature.
+
+    A log-linear policy over it is a plain multinomial logistic regression on
+    the observation (R-PIL's expert model). Its few parameters generalize
+    across states instead of memorizing them; it imitates experts whose
+    action boundaries are roughly linear in the state (LunarLander, CartPole).
+
+    Attributes:
+        bias: Whether to append a constant feature.
+
+    """
+
+    bias: bool = True
+    _scale: _Standardizer | None = field(default=None, repr=False, compare=False)
+
+    def fit(self, observations: np.ndarray) -> LinearFeatures:
+        """Fit the standardization."""
+        return dataclasses.replace(self, _scale=_Standardizer.fit(observations))
+
+    def transform(self, observations: np.ndarray) -> np.ndarray:
+        """Return the standardized observation (and the bias), shape ``(N, n_features)``."""
+        scale = _require_fitted(self._scale, "LinearFeatures")
+        z = scale(observations)
+        if self.bias:
+            z = np.concatenate([z, np.ones((len(z), 1))], axis=1)
+        return z
+
+    @property
+    def n_features(self) -> int:
+        """Observation dimensions (plus one for the bias)."""
+        return len(_require_fitted(self._scale, "LinearFeatures").mean) + int(self.bias)

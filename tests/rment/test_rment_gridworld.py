@@ -96,15 +96,32 @@ def test_the_learned_policy_walks_the_optimal_eight_steps(grid_paths) -> None:
     np.testing.assert_array_equal(evaluation.returns, [-8.0, -8.0, -8.0])
 
 
-def test_automatic_m_trusts_both_correct_paths(grid_paths) -> None:
-    result = fit([grid_paths["correct_1"], grid_paths["correct_2"]], m="auto")
-    np.testing.assert_allclose(result.weights, [0.5, 0.5])
+def fit_auto(demos, trust):
+    task = plugins.get_env("gridworld").task()
+    learner = plugins.make_learner("rment", {"M": "auto", "trust": trust})
+    return learner.fit(demos, task, seed=0)
 
 
-def test_automatic_m_fails_on_one_hot_features_as_documented(grid_paths) -> None:
+def test_cross_fitted_scores_drop_the_adversary_that_memorizing_keeps(grid_paths) -> None:
     # One-hot features memorize: in-sample the adversary beats chance at the
-    # cells it visits, so the automatic rule keeps it (see rment_plugin.auto_m).
-    demos = [grid_paths["correct_1"], grid_paths["correct_2"], grid_paths["adversarial"]]
-    result = fit(demos, m="auto")
-    np.testing.assert_allclose(result.weights, [1 / 3, 1 / 3, 1 / 3])
-    assert min(result.diagnostics["scores"]) > result.diagnostics["uniform_score"]
+    # cells only it visits, so the in-sample rule keeps it. Held out, the
+    # policy of the other demonstrations knows nothing there (chance) and
+    # contradicts it at the cells it shares with them, so it is dropped.
+    demos = [grid_paths["correct_1"], grid_paths["correct_1"], grid_paths["adversarial"]]
+    in_sample = fit_auto(demos, "in-sample")
+    np.testing.assert_allclose(in_sample.weights, [1 / 3, 1 / 3, 1 / 3])
+    assert min(in_sample.diagnostics["scores"]) > in_sample.diagnostics["uniform_score"]
+    crossfit = fit_auto(demos, "crossfit")
+    np.testing.assert_allclose(crossfit.weights, [0.5, 0.5, 0.0])
+    gains = crossfit.diagnostics["gains"]
+    # Both copies clear the 3 nats of evidence; the adversary is below chance.
+    assert gains[0] == gains[1] > 3.0 > 0.0 > gains[2]
+
+
+def test_cross_fitted_rule_keeps_one_of_two_paths_that_share_no_cell(grid_paths) -> None:
+    # Two optimal paths that share only the start cell (where they disagree)
+    # cannot vouch for each other held out: the rule keeps the better one, as
+    # documented in rment_plugin.trust. The in-sample rule trusts both.
+    demos = [grid_paths["correct_1"], grid_paths["correct_2"]]
+    np.testing.assert_allclose(fit_auto(demos, "crossfit").weights, [1.0, 0.0])
+    np.testing.assert_allclose(fit_auto(demos, "in-sample").weights, [0.5, 0.5])

@@ -140,3 +140,55 @@ def test_a_feature_map_can_be_given_in_code(grid_task, grid_demos) -> None:
         grid_demos, grid_task, seed=0
     )
     assert result.diagnostics["n_features"] == 6  # 5 centres on the cell index, plus the bias
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"trust": "vote"}, "option 'trust' must be one of crossfit, in-sample; got 'vote'."),
+        ({"length": "max"}, "RM-ENT option 'length' must be one of average, total; got 'max'."),
+        ({"folds": "1"}, "RM-ENT option 'folds' must be >= 2, got 1."),
+    ],
+)
+def test_bad_crossfit_options_are_rejected(options, message) -> None:
+    with pytest.raises(OptionError, match=re.escape(message)):
+        plugins.make_learner("rment", options)
+
+
+def test_a_linear_map_of_a_cell_index_is_refused(grid_task, grid_demos) -> None:
+    with pytest.raises(
+        ValueError,
+        match=re.escape(
+            "RM-ENT option feature_choice='linear' needs vector observations; task 'gridworld' "
+            "has Discrete(25). Use feature_choice='task'."
+        ),
+    ):
+        RMENT({"feature_choice": "linear"}).fit(grid_demos, grid_task, seed=0)
+
+
+def test_feature_choice_picks_the_map_that_predicts_held_out_demonstrations(make_instance):
+    from harness.features import LinearFeatures, OneHotFeatures
+    from rment_plugin.choice import choose_features
+
+    # Vector states whose actions are a linear function of the state: the
+    # linear map generalizes; 4 one-hot bins of the first coordinate cannot.
+    rng = np.random.default_rng(0)
+    from imitation.data.types import Trajectory
+
+    demos = []
+    for _ in range(6):
+        obs = rng.normal(size=(41, 2))
+        acts = (obs[:-1, 1] > 0.3 * obs[:-1, 0]).astype(np.int64)
+        demos.append(Trajectory(obs=obs, acts=acts, infos=None, terminal=True))
+
+    class Bins(OneHotFeatures):
+        def transform(self, observations):
+            cells = np.clip(((observations[:, 0] + 2) * 1).astype(int), 0, 3)
+            return super().transform(cells)
+
+    maps = {"linear": LinearFeatures(), "task": Bins(4)}
+    name, fitted, scores = choose_features(
+        demos, np.ones(6, dtype=bool), maps, 2, 1e-3, "total", seed=0
+    )
+    assert name == "linear" and scores["linear"] > scores["task"]
+    assert fitted.n_features == 3

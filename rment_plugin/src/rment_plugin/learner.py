@@ -38,16 +38,21 @@ from harness.learner import FitResult, Learner
 from harness.options import OptionError
 from harness.task import Task
 from rment_plugin.auto_m import solve_auto
+from rment_plugin.choice import CHOICES, candidates, choose_features
+from rment_plugin.crossfit import LENGTH_RULES, FitSettings, demo_weights
 from rment_plugin.data import stack_demos, stack_observations
 from rment_plugin.likelihood import WeightedMaxEnt
 from rment_plugin.policy import LogLinearPolicy
 from rment_plugin.solver import BLAS_THREADS, SearchSettings, solve_top_m
+from rment_plugin.trust import TrustSettings, crossfit_trust
 
 if TYPE_CHECKING:
     from imitation.data.types import Trajectory
 
 #: Most solves while the feature map is refitted to the trusted demonstrations.
 MAX_SOLVES = 3
+#: The values of the ``trust`` option.
+TRUST_RULES = ("crossfit", "in-sample")
 
 
 @dataclass(frozen=True)
@@ -80,10 +85,31 @@ class RMENTOptions:
         tol: L-BFGS tolerance on the relative decrease and the gradient.
         max_iter: Most L-BFGS iterations per inner fit.
         max_rounds: Most alternation rounds per start.
+        trust: How ``M = "auto"`` decides: ``"crossfit"`` (each
+            demonstration judged by a policy it did not help fit, and the
+            largest coherent group kept; :mod:`rment_plugin.trust`) or
+            ``"in-sample"`` (the first implementation's rule,
+            :mod:`rment_plugin.auto_m`). Ignored when ``M`` is given.
+        feature_choice: ``"auto"`` (the candidate map with the best held-out
+            likelihood on the trusted demonstrations, :mod:`rment_plugin.choice`),
+            ``"linear"`` (the standardized observation with a bias) or
+            ``"task"`` (the task's default map).
+        length: How a demonstration's length enters ``M = "auto"`` with
+            ``trust = "crossfit"``: ``"total"`` (every transition weighs the
+            same, and trust needs ``evidence`` nats in total) or ``"average"``
+            (the paper's per-demonstration average).
+        folds: Folds of the cross-fitted scores (whole demonstrations).
+        evidence: Held-out nats above chance a demonstration needs in total
+            to be trusted (``trust = "crossfit"``, ``length = "total"``).
+        split: Look for a second coherent group among the trusted
+            demonstrations and keep the larger (``trust = "crossfit"``).
+        split_evidence: Held-out nats per step, on the smaller group, by which
+            two groups must explain the data better than one for a split.
         features: State feature map ``phi`` of the policy (unfitted); ``None``
-            uses the task's default. Settable from Python, not from ``--opt``.
-        select_features: Feature map of the fits that choose the weights;
-            ``None`` uses ``features.coarsened()`` (for the same reason as
+            uses ``feature_choice``. Settable from Python, not from ``--opt``.
+        select_features: Feature map of the fits that choose the weights when
+            ``M`` is given or ``trust = "in-sample"``; ``None`` uses the
+            policy map's ``coarsened()`` (for the same reason as
             ``select_l2``: with the 15 x 15 RBF grid a pair of flipped
             MountainCar demonstrations can outvote one clean one locally; with
             the 7 x 7 grid they cannot). Settable from Python only.
@@ -98,6 +124,13 @@ class RMENTOptions:
     tol: float = 1e-8
     max_iter: int = 1000
     max_rounds: int = 50
+    trust: str = "crossfit"
+    feature_choice: str = "auto"
+    length: str = "total"
+    folds: int = 5
+    evidence: float = 3.0
+    split: bool = True
+    split_evidence: float = 0.1
     features: FeatureMap | None = None
     select_features: FeatureMap | None = None
 
@@ -123,6 +156,18 @@ class RMENTOptions:
             raise OptionError(
                 "RM-ENT options 'tol' must be positive and 'max_iter', 'max_rounds' >= 1."
             )
+        for name, allowed in (
+            ("trust", TRUST_RULES),
+            ("feature_choice", CHOICES),
+            ("length", LENGTH_RULES),
+        ):
+            if getattr(self, name) not in allowed:
+                raise OptionError(
+                    f"RM-ENT option '{name}' must be one of {', '.join(allowed)}; "
+                    f"got {getattr(self, name)!r}."
+                )
+        if self.folds < 2:
+            raise OptionError(f"RM-ENT option 'folds' must be >= 2, got {self.folds}.")
 
     def trusted_mass(self, n_demos: int) -> float | None:
         """Return ``M`` for ``n_demos`` demonstrations, ``None`` when it is chosen automatically.
@@ -176,13 +221,102 @@ class RMENT(Learner):
             raise ValueError(
                 f"RM-ENT needs a discrete action space; task '{task.env}' has {task.action_space}."
             )
-        feature_map = options.features if options.features is not None else task.features
-        if feature_map is None:
-            raise ValueError(
-                f"Task '{task.env}' has no default feature map; give RM-ENT one with "
-                "RMENTOptions(features=...)."
-            )
+        if options.features is not None:
+            maps = {"given": options.features}
+        else:
+            maps = candidates(task, options.feature_choice)
         n_actions = int(task.action_space.n)
+        mass = options.trusted_mass(len(demos))
+        with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+            if mass is None and options.trust == "crossfit":
+                fitted = self._crossfit(demos, maps, n_actions, seed=seed)
+            else:
+                fitted = self._paper_problem(demos, maps, n_actions, mass, seed=seed)
+        weights, policy_map, policy_weights, diagnostics = fitted
+        policy_data = stack_demos(demos, policy_map, n_actions)
+        with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+            policy_fit = WeightedMaxEnt(policy_data, policy_weights, options.l2).solve(
+                None, tol=options.tol, max_iter=options.max_iter
+            )
+        diagnostics.update(
+            {
+                "M_option": options.M,
+                "uniform_score": -math.log(n_actions),
+                "n_transitions": int(len(policy_data.actions)),
+                "n_features": policy_data.n_features,
+                "policy_iterations": policy_fit.iterations,
+                "policy_converged": policy_fit.converged,
+            }
+        )
+        return FitResult(
+            policy=LogLinearPolicy(policy_map, policy_fit.params, seed),
+            weights=weights,
+            diagnostics=diagnostics,
+        )
+
+    def _crossfit(
+        self,
+        demos: Sequence[Trajectory],
+        maps: dict[str, FeatureMap],
+        n_actions: int,
+        *,
+        seed: int,
+    ) -> tuple[np.ndarray, FeatureMap, np.ndarray, dict]:
+        """``M = "auto"`` by the cross-fitted rule, with the feature map chosen on the trusted."""
+        options: RMENTOptions = self.options
+        fit_settings = FitSettings(l2=options.select_l2, length=options.length, folds=options.folds)
+        settings = TrustSettings(
+            fit=fit_settings,
+            evidence=options.evidence,
+            split=options.split,
+            split_evidence=options.split_evidence,
+        )
+        # Trust is decided with the first candidate (the linear map when the
+        # observations are vectors: few parameters, so its held-out scores are
+        # sharp, and cheap); the policy's map is then chosen on the trusted
+        # demonstrations, where a corrupted majority cannot sway the choice.
+        trust_name, trust_map = next(iter(maps.items()))
+        trust_map = trust_map.fit(stack_observations(demos))
+        data = stack_demos(demos, trust_map, n_actions)
+        trust = crossfit_trust(data, settings, seed=seed)
+        trusted = trust.trusted
+        m = float(trusted.sum())
+        name, policy_map, choice_scores = choose_features(
+            demos, trusted, maps, n_actions, options.select_l2, options.length, seed=seed
+        )
+        policy_data = stack_demos(demos, policy_map, n_actions)
+        per_step = trust.gains if options.length == "average" else trust.gains / data.lengths
+        diagnostics = {
+            "M": m,
+            "trust": "crossfit",
+            "features": name,
+            "feature_scores": choice_scores,
+            "scores": (per_step - math.log(n_actions)).tolist(),
+            "gains": trust.gains.tolist(),
+            "split_gain": trust.split_gain,
+            "split_dropped": trust.split_dropped,
+            "rounds": trust.rounds,
+            "trust_features": trust_name,
+            "n_select_features": data.n_features,
+        }
+        return (
+            trusted / m,
+            policy_map,
+            demo_weights(policy_data, trusted, options.length),
+            diagnostics,
+        )
+
+    def _paper_problem(
+        self,
+        demos: Sequence[Trajectory],
+        maps: dict[str, FeatureMap],
+        n_actions: int,
+        mass: float | None,
+        *,
+        seed: int,
+    ) -> tuple[np.ndarray, FeatureMap, np.ndarray, dict]:
+        """The paper's problem for a given ``M`` (or the in-sample automatic rule)."""
+        options: RMENTOptions = self.options
         settings = SearchSettings(
             l2=options.select_l2,
             tol=options.tol,
@@ -190,12 +324,6 @@ class RMENT(Learner):
             max_rounds=options.max_rounds,
             restarts=options.restarts,
             exact_limit=options.exact_limit,
-        )
-        mass = options.trusted_mass(len(demos))
-        select_map = (
-            options.select_features
-            if options.select_features is not None
-            else feature_map.coarsened()
         )
         # Data-driven feature maps (standardization, RBF grid range) should
         # describe the states of the demonstrations the policy imitates, not
@@ -205,6 +333,14 @@ class RMENT(Learner):
         trusted = np.ones(len(demos), dtype=bool)
         fitted, solves = None, 0
         while solves < MAX_SOLVES:
+            name, policy_map, choice_scores = choose_features(
+                demos, trusted, maps, n_actions, options.select_l2, "average", seed=seed
+            )
+            select_map = (
+                options.select_features
+                if options.select_features is not None
+                else maps[name].coarsened()
+            )
             refitted = select_map.fit(stack_observations(_subset(demos, trusted)))
             if refitted is fitted:  # a map that does not depend on the data
                 break
@@ -219,19 +355,15 @@ class RMENT(Learner):
                 break
             trusted = solution.weights > 0
         m = solution.mass
-        # The policy: the task's (finer) features, fitted to the trusted states,
-        # and the small L2, at the chosen weights.
-        policy_map = feature_map.fit(stack_observations(_subset(demos, solution.weights > 0)))
-        policy_data = stack_demos(demos, policy_map, n_actions)
-        with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
-            policy_fit = WeightedMaxEnt(policy_data, solution.weights / m, options.l2).solve(
-                None, tol=options.tol, max_iter=options.max_iter
-            )
+        # The policy: the (finer) policy map, fitted to the trusted states, and
+        # the small L2, at the chosen weights.
+        policy_map = maps[name].fit(stack_observations(_subset(demos, solution.weights > 0)))
         diagnostics = {
             "M": m,
-            "M_option": options.M,
+            "trust": "in-sample" if mass is None else "given",
+            "features": name,
+            "feature_scores": choice_scores,
             "scores": solution.scores.tolist(),
-            "uniform_score": -math.log(n_actions),
             "objective": solution.objective,
             "method": solution.method,
             "starts": solution.starts,
@@ -241,18 +373,10 @@ class RMENT(Learner):
             "iterations": solution.iterations,
             "unconverged": solution.unconverged,
             "swaps": solution.swaps,
-            "n_transitions": int(len(data.actions)),
-            "n_select_features": data.n_features,
-            "n_features": policy_data.n_features,
             "solves": solves,
-            "policy_iterations": policy_fit.iterations,
-            "policy_converged": policy_fit.converged,
+            "n_select_features": data.n_features,
         }
-        return FitResult(
-            policy=LogLinearPolicy(policy_map, policy_fit.params, seed),
-            weights=solution.weights / m,
-            diagnostics=diagnostics,
-        )
+        return solution.weights / m, policy_map, solution.weights / m, diagnostics
 
 
 def _subset(demos: Sequence[Trajectory], keep: np.ndarray) -> list[Trajectory]:

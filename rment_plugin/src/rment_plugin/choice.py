@@ -1,0 +1,109 @@
+"""Choosing RM-ENT's state feature map from the data, by held-out likelihood.
+
+No single feature map suits every task: a plain logistic regression on the
+standardized observation (:class:`harness.features.LinearFeatures`, R-PIL's
+model) imitates LunarLander's and CartPole's experts where 200 random
+Fourier features overfit ten demonstrations, while one-hot cells are the
+only sensible map of a grid's cell index. So the candidates are the linear
+map (for vector observations only: a categorical index has no linear
+meaning) and the task's default, and the one whose policy predicts held-out
+trusted demonstrations best (:func:`rment_plugin.crossfit.heldout`, whole
+demonstrations held out) is used. The held-out likelihood measures what
+imitation needs, predicting the expert's actions in states the fit has not
+seen, and it penalizes a map that memorizes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import gymnasium as gym
+import numpy as np
+
+from harness.features import FeatureMap, LinearFeatures
+from harness.task import Task
+from rment_plugin.crossfit import FitSettings, heldout_log_likelihood
+from rment_plugin.data import stack_demos, stack_observations
+
+if TYPE_CHECKING:
+    from imitation.data.types import Trajectory
+
+#: The values of RM-ENT's ``feature_choice`` option.
+CHOICES = ("auto", "linear", "task")
+#: Folds and loose L-BFGS settings of the comparison: the candidates differ by
+#: tenths of a nat per step, far more than a loose fit's error.
+CHOICE_FOLDS = 2
+CHOICE_TOL = 1e-5
+CHOICE_MAX_ITER = 200
+
+
+def candidates(task: Task, choice: str) -> dict[str, FeatureMap]:
+    """Return the candidate maps (unfitted) of ``choice`` for ``task``, by name.
+
+    Raises:
+        ValueError: ``choice`` is not one of :data:`CHOICES`, or it names a map
+            the task does not have.
+
+    """
+    if choice not in CHOICES:
+        raise ValueError(
+            f"RM-ENT option 'feature_choice' must be one of {CHOICES}, got {choice!r}."
+        )
+    found: dict[str, FeatureMap] = {}
+    vector = not isinstance(task.observation_space, gym.spaces.Discrete)
+    if choice in ("auto", "linear") and vector:
+        found["linear"] = LinearFeatures()
+    if choice in ("auto", "task") and task.features is not None:
+        found["task"] = task.features
+    if not found and task.features is None:
+        raise ValueError(
+            f"Task '{task.env}' has no default feature map; give RM-ENT one with "
+            "RMENTOptions(features=...)."
+        )
+    if not found:
+        raise ValueError(
+            f"RM-ENT option feature_choice={choice!r} needs vector observations; task "
+            f"'{task.env}' has {task.observation_space}. Use feature_choice='task'."
+        )
+    return found
+
+
+def choose_features(
+    demos: Sequence[Trajectory],
+    trusted: np.ndarray,
+    options: dict[str, FeatureMap],
+    n_actions: int,
+    l2: float,
+    length: str,
+    *,
+    seed: int,
+) -> tuple[str, FeatureMap, dict[str, float]]:
+    """Return the best candidate's name, the map fitted to the trusted states, and every score.
+
+    Args:
+        demos: All demonstrations.
+        trusted: Boolean mask of the demonstrations the map is judged on.
+        options: Candidate maps by name (:func:`candidates`), unfitted.
+        n_actions: Number of discrete actions.
+        l2: L2 penalty of the fits.
+        length: The length rule of the fits.
+        seed: Seed of the folds.
+
+    """
+    observations = stack_observations([demos[i] for i in np.flatnonzero(trusted)])
+    fitted = {name: feature_map.fit(observations) for name, feature_map in options.items()}
+    if len(fitted) == 1:
+        name, feature_map = next(iter(fitted.items()))
+        return name, feature_map, {}
+    settings = FitSettings(
+        l2=l2, length=length, folds=CHOICE_FOLDS, tol=CHOICE_TOL, max_iter=CHOICE_MAX_ITER
+    )
+    scores = {
+        name: heldout_log_likelihood(
+            stack_demos(demos, feature_map, n_actions), trusted, settings, seed=seed
+        )
+        for name, feature_map in fitted.items()
+    }
+    best = max(scores, key=lambda name: scores[name])
+    return best, fitted[best], scores

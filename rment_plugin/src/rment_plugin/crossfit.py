@@ -1,0 +1,147 @@
+"""Held-out (cross-fitted) likelihoods of whole demonstrations.
+
+A demonstration's in-sample likelihood can be won by memorizing it: with
+features local enough (one-hot cells, many random Fourier features), the
+policy fitted to a random walk through states nobody else visits predicts
+that walk's own actions, so it "beats chance". Here each demonstration is
+scored by a policy it did not help fit: the demonstrations are split into
+``K`` folds (whole demonstrations, seeded), and a demonstration of fold
+``k`` is scored by the fit to the trusted demonstrations outside fold ``k``
+(leave-one-demonstration-out when ``K`` is the number of demonstrations).
+An untrusted demonstration is scored by the fit to all trusted ones, which
+it did not enter either.
+
+Two uses: choosing the feature map (:func:`heldout_log_likelihood`, the
+total held-out log-likelihood of the trusted demonstrations under each
+candidate map) and the automatic trust rule of :mod:`rment_plugin.trust`.
+
+How a demonstration's length enters a fit is the ``length`` rule:
+``"average"`` is the paper's (every trusted demonstration weighs the same,
+its steps share ``1 / T_d``), ``"total"`` weighs every trusted transition
+the same (a short demonstration counts for its few steps only).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rment_plugin.data import StackedDemos
+from rment_plugin.likelihood import InnerFit, WeightedMaxEnt, transition_log_likelihoods
+
+#: The length rules (see the module docstring).
+LENGTH_RULES = ("average", "total")
+
+
+@dataclass(frozen=True)
+class FitSettings:
+    """How the cross-fitted policies are fitted.
+
+    Attributes:
+        l2: L2 penalty of every fit.
+        length: ``"average"`` or ``"total"`` (module docstring).
+        folds: Number of folds ``K`` (at most the number of trusted
+            demonstrations; fewer demonstrations mean leave-one-out).
+        tol: L-BFGS tolerance.
+        max_iter: Most L-BFGS iterations per fit.
+
+    """
+
+    l2: float = 1e-3
+    length: str = "total"
+    folds: int = 5
+    tol: float = 1e-6
+    max_iter: int = 500
+
+    def __post_init__(self) -> None:
+        if self.length not in LENGTH_RULES:
+            raise ValueError(f"length must be one of {LENGTH_RULES}, got {self.length!r}.")
+
+
+def demo_weights(data: StackedDemos, trusted: np.ndarray, length: str) -> np.ndarray:
+    """Return the inner problem's demonstration weights ``u_d`` (summing to 1) of a trusted set."""
+    mass = trusted.astype(np.float64)
+    if length == "total":
+        mass = mass * data.lengths
+    return mass / mass.sum()
+
+
+def fit_policy(
+    data: StackedDemos,
+    trusted: np.ndarray,
+    settings: FitSettings,
+    start: np.ndarray | None = None,
+) -> InnerFit:
+    """Fit the log-linear policy to the ``trusted`` demonstrations (a boolean mask ``(D,)``)."""
+    problem = WeightedMaxEnt(data, demo_weights(data, trusted, settings.length), settings.l2)
+    return problem.solve(start, tol=settings.tol, max_iter=settings.max_iter)
+
+
+def fold_of(n_demos: int, n_folds: int, seed: int) -> np.ndarray:
+    """Assign each of ``n_demos`` demonstrations to one of ``n_folds`` folds, seeded, balanced."""
+    order = np.random.default_rng(seed).permutation(n_demos)
+    folds = np.empty(n_demos, dtype=np.int64)
+    folds[order] = np.arange(n_demos) % max(1, n_folds)
+    return folds
+
+
+@dataclass(frozen=True)
+class HeldOut:
+    """Held-out log-likelihoods of every demonstration.
+
+    Attributes:
+        totals: ``Σ_t log pi(a_t|s_t)`` of each demonstration under a fit it
+            did not enter, shape ``(D,)``.
+        full: The fit to all trusted demonstrations (it scores the untrusted).
+
+    """
+
+    totals: np.ndarray
+    full: InnerFit
+
+
+def heldout(
+    data: StackedDemos, trusted: np.ndarray, settings: FitSettings, *, seed: int
+) -> HeldOut:
+    """Score every demonstration by a fit to trusted demonstrations outside its fold.
+
+    Args:
+        data: The stacked demonstrations.
+        trusted: Boolean mask ``(D,)`` of the demonstrations the policy may learn from.
+        settings: Fit settings (folds, L2, length rule).
+        seed: Seed of the fold assignment.
+
+    Raises:
+        ValueError: No demonstration is trusted.
+
+    """
+    trusted = np.asarray(trusted, dtype=bool)
+    if not trusted.any():
+        raise ValueError("At least one demonstration must be trusted.")
+    full = fit_policy(data, trusted, settings)
+    ll = transition_log_likelihoods(data, full.params)
+    members = np.flatnonzero(trusted)
+    n_folds = min(settings.folds, len(members))
+    if n_folds >= 2:
+        folds = np.full(data.n_demos, -1)
+        folds[members] = fold_of(len(members), n_folds, seed)
+        for k in range(n_folds):
+            held = folds == k
+            fit = fit_policy(data, trusted & ~held, settings, start=full.params)
+            rows = held[data.demo]
+            ll[rows] = transition_log_likelihoods(data, fit.params)[rows]
+    else:
+        # A single trusted demonstration has no held-out fit: nothing else to learn from.
+        ll[trusted[data.demo]] = -np.log(data.n_actions)
+    totals = np.bincount(data.demo, weights=ll, minlength=data.n_demos)
+    return HeldOut(totals=totals, full=full)
+
+
+def heldout_log_likelihood(
+    data: StackedDemos, trusted: np.ndarray, settings: FitSettings, *, seed: int
+) -> float:
+    """Total held-out log-likelihood per trusted transition (a feature map's score)."""
+    scores = heldout(data, trusted, settings, seed=seed).totals
+    trusted = np.asarray(trusted, dtype=bool)
+    return float(scores[trusted].sum() / data.lengths[trusted].sum())

@@ -1,0 +1,115 @@
+"""The cross-fitted trust rule: held-out scores, the length rule, the coherent-group split."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rment_plugin.crossfit import FitSettings, fold_of, heldout
+from rment_plugin.data import StackedDemos
+from rment_plugin.trust import TrustSettings, crossfit_trust
+
+
+def _demos(groups: list[tuple[np.ndarray, np.ndarray, int, int]], seed: int) -> StackedDemos:
+    """Demonstrations of log-linear policies: (params, state offset, count, length) per group."""
+    rng = np.random.default_rng(seed)
+    features, actions, lengths = [], [], []
+    for params, offset, count, length in groups:
+        for _ in range(count):
+            x = np.concatenate([rng.normal(size=(length, 2)) + offset, np.ones((length, 1))], 1)
+            logits = x @ params
+            p = np.exp(logits - logits.max(axis=1, keepdims=True))
+            p /= p.sum(axis=1, keepdims=True)
+            actions.append((p.cumsum(axis=1) < rng.random((length, 1))).sum(axis=1))
+            features.append(x)
+            lengths.append(length)
+    lengths_arr = np.array(lengths)
+    return StackedDemos(
+        np.concatenate(features),
+        np.concatenate(actions),
+        np.repeat(np.arange(len(lengths)), lengths_arr),
+        lengths_arr,
+        3,
+    )
+
+
+EXPERT = np.array([[4.0, -4.0, 0.0], [0.0, 4.0, -4.0], [0.0, 0.0, 0.0]])
+
+
+def test_folds_are_balanced_whole_demonstrations_and_seeded() -> None:
+    folds = fold_of(11, 5, seed=0)
+    assert sorted(np.bincount(folds).tolist()) == [2, 2, 2, 2, 3]
+    np.testing.assert_array_equal(folds, fold_of(11, 5, seed=0))
+    assert not np.array_equal(folds, fold_of(11, 5, seed=1))
+
+
+def test_held_out_scores_come_from_fits_without_the_demonstration() -> None:
+    from scipy.optimize import minimize
+
+    data = _demos([(EXPERT, np.zeros(2), 4, 30)], seed=0)
+    settings = FitSettings(folds=4)  # 4 trusted demonstrations: leave-one-out
+    scores = heldout(data, np.ones(4, dtype=bool), settings, seed=0).totals
+
+    def log_probs(theta, x):
+        z = x @ theta.reshape(3, 3)
+        return z - np.log(np.exp(z).sum(axis=1, keepdims=True))
+
+    for d in range(4):
+        # An independent fit to the other three: every transition weighs the
+        # same ("total" length rule), L2 1e-3.
+        x, a = data.features[data.demo != d], data.actions[data.demo != d]
+
+        def loss(theta, x=x, a=a):
+            return -log_probs(theta, x)[np.arange(len(a)), a].mean() + 5e-4 * theta @ theta
+
+        theta = minimize(loss, np.zeros(9), method="BFGS", options={"gtol": 1e-9}).x
+        own = data.demo == d
+        expected = log_probs(theta, data.features[own])[np.arange(own.sum()), data.actions[own]]
+        assert scores[d] == pytest.approx(expected.sum(), abs=1e-3)
+
+
+def test_length_rule_needs_evidence_in_total_not_a_lucky_average() -> None:
+    # Six long expert demonstrations and one 2-step random rollout whose two
+    # actions happen to be the ones the expert would most likely take there.
+    data = _demos([(EXPERT, np.zeros(2), 6, 60)], seed=1)
+    x = np.array([[2.0, -1.0, 1.0], [-1.0, 2.0, 1.0]])
+    lucky = np.argmax(x @ EXPERT, axis=1)
+    data = StackedDemos(
+        np.concatenate([data.features, x]),
+        np.concatenate([data.actions, lucky]),
+        np.concatenate([data.demo, [6, 6]]),
+        np.concatenate([data.lengths, [2]]),
+        3,
+    )
+    total = crossfit_trust(data, TrustSettings(fit=FitSettings(length="total")), seed=0)
+    average = crossfit_trust(data, TrustSettings(fit=FitSettings(length="average")), seed=0)
+    assert total.trusted.tolist() == [True] * 6 + [False]
+    assert 0.0 < total.gains[6] < 3.0  # beats chance, but by less than 3 nats of evidence
+    assert average.trusted.tolist() == [True] * 7
+    assert (total.gains[:6] > 3.0).all()
+
+
+def test_a_coherent_minority_is_split_off_and_dropped() -> None:
+    # Six expert demonstrations and three of a permuted expert that visits
+    # states of its own: held out, the three predict each other better than
+    # chance, so only the two-group split can drop them.
+    adversary = EXPERT[:, ::-1]
+    data = _demos([(EXPERT, np.zeros(2), 6, 40), (adversary, np.array([1.5, 1.5]), 3, 40)], 2)
+    kept = crossfit_trust(data, TrustSettings(split=False), seed=0)
+    assert kept.trusted.all() and (kept.gains[6:] > 3.0).all()
+    split = crossfit_trust(data, TrustSettings(split=True), seed=0)
+    assert split.trusted.tolist() == [True] * 6 + [False] * 3
+    assert split.split_dropped == 3 and split.split_gain > TrustSettings().split_evidence
+
+
+def test_clean_demonstrations_are_not_split() -> None:
+    data = _demos([(EXPERT, np.zeros(2), 8, 40)], seed=3)
+    result = crossfit_trust(data, TrustSettings(), seed=0)
+    assert result.trusted.all() and result.split_dropped == 0
+    assert result.split_gain < TrustSettings().split_evidence
+
+
+def test_an_empty_trusted_set_is_rejected() -> None:
+    data = _demos([(EXPERT, np.zeros(2), 2, 5)], seed=0)
+    with pytest.raises(ValueError, match="At least one demonstration must be trusted."):
+        heldout(data, np.zeros(2, dtype=bool), FitSettings(), seed=0)
