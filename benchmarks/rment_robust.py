@@ -77,6 +77,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--levels", nargs="+", type=int, default=None, help="k (2 4 6 8; random kinds add 10 15)"
     )
     parser.add_argument("--seeds", default="eval", help="'dev', 'eval' or a comma list")
+    parser.add_argument(
+        "--majority-levels",
+        nargs="*",
+        type=int,
+        default=list(MAJORITY_LEVELS),
+        help="extra k of random and random-label (10 15)",
+    )
     parser.add_argument("--episodes", type=int, default=50, help="episodes (rpil: 100)")
     parser.add_argument("--opt", nargs="*", default=[], help="learner options key=value")
     parser.add_argument("--summarize", type=Path, default=None, help="only print DIR's tables")
@@ -98,7 +105,7 @@ def cells(args: argparse.Namespace) -> list[tuple[str, str, str, int, int]]:
                 for corruption in args.corruptions:
                     levels = tuple(args.levels or LEVELS)
                     if corruption in ("random", "random-label"):
-                        levels += MAJORITY_LEVELS
+                        levels += tuple(args.majority_levels)
                     out += [("grid", env, corruption, k, seed) for k in levels]
             if "rpil" in args.sections:
                 out += [

@@ -1,4 +1,10 @@
-"""Choosing ``M``, the number of trusted demonstrations, from the data.
+"""Choosing ``M`` from the data in-sample: RM-ENT's ``trust = "in-sample"`` rule.
+
+This was the first automatic rule and is kept as an option; the default,
+``trust = "crossfit"`` (:mod:`rment_plugin.trust`), scores each
+demonstration by a policy it did not help fit (which removes the "features
+that memorize" failure mode below) and splits off a coherent wrong group
+(the "coherent wrong policy" mode, where the split finds it).
 
 The paper needs ``M``, "the minimum number of demonstrations we can trust",
 from the user, who rarely knows it. ``M = "auto"`` replaces that guess by a

@@ -59,6 +59,14 @@ class FitSettings:
             raise ValueError(f"length must be one of {LENGTH_RULES}, got {self.length!r}.")
 
 
+@dataclass
+class Tally:
+    """Inner fits and L-BFGS iterations spent, for the diagnostics (mutable, one per fit call)."""
+
+    fits: int = 0
+    iterations: int = 0
+
+
 def demo_weights(data: StackedDemos, trusted: np.ndarray, length: str) -> np.ndarray:
     """Return the inner problem's demonstration weights ``u_d`` (summing to 1) of a trusted set."""
     mass = trusted.astype(np.float64)
@@ -72,10 +80,15 @@ def fit_policy(
     trusted: np.ndarray,
     settings: FitSettings,
     start: np.ndarray | None = None,
+    tally: Tally | None = None,
 ) -> InnerFit:
     """Fit the log-linear policy to the ``trusted`` demonstrations (a boolean mask ``(D,)``)."""
     problem = WeightedMaxEnt(data, demo_weights(data, trusted, settings.length), settings.l2)
-    return problem.solve(start, tol=settings.tol, max_iter=settings.max_iter)
+    fit = problem.solve(start, tol=settings.tol, max_iter=settings.max_iter)
+    if tally is not None:
+        tally.fits += 1
+        tally.iterations += fit.iterations
+    return fit
 
 
 def fold_of(n_demos: int, n_folds: int, seed: int) -> np.ndarray:
@@ -102,7 +115,12 @@ class HeldOut:
 
 
 def heldout(
-    data: StackedDemos, trusted: np.ndarray, settings: FitSettings, *, seed: int
+    data: StackedDemos,
+    trusted: np.ndarray,
+    settings: FitSettings,
+    *,
+    seed: int,
+    tally: Tally | None = None,
 ) -> HeldOut:
     """Score every demonstration by a fit to trusted demonstrations outside its fold.
 
@@ -111,6 +129,7 @@ def heldout(
         trusted: Boolean mask ``(D,)`` of the demonstrations the policy may learn from.
         settings: Fit settings (folds, L2, length rule).
         seed: Seed of the fold assignment.
+        tally: Counts the fits, when given.
 
     Raises:
         ValueError: No demonstration is trusted.
@@ -119,7 +138,7 @@ def heldout(
     trusted = np.asarray(trusted, dtype=bool)
     if not trusted.any():
         raise ValueError("At least one demonstration must be trusted.")
-    full = fit_policy(data, trusted, settings)
+    full = fit_policy(data, trusted, settings, tally=tally)
     ll = transition_log_likelihoods(data, full.params)
     members = np.flatnonzero(trusted)
     n_folds = min(settings.folds, len(members))
@@ -128,7 +147,7 @@ def heldout(
         folds[members] = fold_of(len(members), n_folds, seed)
         for k in range(n_folds):
             held = folds == k
-            fit = fit_policy(data, trusted & ~held, settings, start=full.params)
+            fit = fit_policy(data, trusted & ~held, settings, start=full.params, tally=tally)
             rows = held[data.demo]
             ll[rows] = transition_log_likelihoods(data, fit.params)[rows]
     else:

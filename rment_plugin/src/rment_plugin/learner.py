@@ -9,17 +9,28 @@ demonstrations are the ones the policy explains best:
     min_{λ, w}  −(1/M) Σ_d w_d c_d(λ)   s.t.  Σ_d w_d = M,  0 <= w_d <= 1,
 
 with ``c_d`` demonstration ``d``'s average log-likelihood. The features are
-``f(s, a) = phi(s) ⊗ e_a`` with the task's state feature map ``phi``.
+``f(s, a) = phi(s) ⊗ e_a`` with a state feature map ``phi``, chosen from the
+data (:mod:`rment_plugin.choice`: the standardized observation with a bias,
+or the task's default map, whichever predicts held-out trusted
+demonstrations better) unless forced with ``feature_choice`` or ``features``.
 
-Choosing the weights and imitating ask different things of the policy, so
-the weights are chosen with a smoother one (``phi.coarsened()`` and a larger
-L2: it cannot fit a wrong demonstration in the states only it visits) and the
-final policy is then fitted at those weights with ``phi`` and a small L2 (it
-must be precise). Both feature maps are fitted to the trusted demonstrations'
-states, refitted when the trusted set changes.
-:mod:`rment_plugin.solver` solves the problem (convex L-BFGS inner fits,
-exact top-M weight steps, restarts, exact enumeration for small cases);
-:mod:`rment_plugin.auto_m` chooses ``M`` when the user does not give it.
+``M = "auto"`` (the default) decides trust with the cross-fitted rule of
+:mod:`rment_plugin.trust`: a demonstration is trusted when a policy fitted to
+the *other* trusted demonstrations predicts it better than chance by
+``evidence`` nats in total, and when the trusted demonstrations hold two
+coherent groups the larger is kept. The final policy is then fitted to the
+trusted demonstrations with the small L2 ``l2``. ``trust = "in-sample"`` is
+the first implementation's rule (:mod:`rment_plugin.auto_m`).
+
+With ``M`` given, the paper's problem is solved (:mod:`rment_plugin.solver`:
+convex L-BFGS inner fits, exact top-M weight steps, restarts, an exchange
+pass, exact enumeration for small cases). Choosing the weights and imitating
+ask different things of the policy there, so the weights are chosen with a
+smoother one (the policy map's ``coarsened()`` and a larger L2: it cannot fit
+a wrong demonstration in the states only it visits) and the final policy is
+then fitted at those weights with the policy map and a small L2. Both maps
+are fitted to the trusted demonstrations' states, refitted when the trusted
+set changes.
 """
 
 from __future__ import annotations
@@ -296,6 +307,8 @@ class RMENT(Learner):
             "split_gain": trust.split_gain,
             "split_dropped": trust.split_dropped,
             "rounds": trust.rounds,
+            "inner_fits": trust.inner_fits,
+            "iterations": trust.iterations,
             "trust_features": trust_name,
             "n_select_features": data.n_features,
         }

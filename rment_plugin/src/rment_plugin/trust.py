@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rment_plugin.crossfit import FitSettings, fit_policy, heldout
+from rment_plugin.crossfit import FitSettings, Tally, fit_policy, heldout
 from rment_plugin.data import StackedDemos
 from rment_plugin.likelihood import transition_log_likelihoods
 
@@ -79,6 +79,8 @@ class Trust:
         split_gain: Held-out nats per step the two-group split gained over
             the pooled policy on the smaller group (``nan`` when no split was tried).
         split_dropped: Demonstrations dropped as the smaller coherent group.
+        inner_fits: Policy fits over the whole rule.
+        iterations: L-BFGS iterations over those fits.
 
     """
 
@@ -87,6 +89,8 @@ class Trust:
     rounds: int
     split_gain: float
     split_dropped: int
+    inner_fits: int
+    iterations: int
 
 
 def _gains(data: StackedDemos, totals: np.ndarray, length: str) -> np.ndarray:
@@ -95,7 +99,12 @@ def _gains(data: StackedDemos, totals: np.ndarray, length: str) -> np.ndarray:
 
 
 def beats_chance(
-    data: StackedDemos, start: np.ndarray, settings: TrustSettings, *, seed: int
+    data: StackedDemos,
+    start: np.ndarray,
+    settings: TrustSettings,
+    *,
+    seed: int,
+    tally: Tally | None = None,
 ) -> tuple[np.ndarray, np.ndarray, int, np.ndarray | None]:
     """Iterate the held-out chance test from ``start`` until the trusted set repeats.
 
@@ -116,7 +125,7 @@ def beats_chance(
     seen: set[bytes] = set()
     while rounds < MAX_ROUNDS:
         rounds += 1
-        totals = heldout(data, trusted, settings.fit, seed=seed).totals
+        totals = heldout(data, trusted, settings.fit, seed=seed, tally=tally).totals
         gains = _gains(data, totals, settings.fit.length)
         keep = (gains > threshold) & candidates
         if not keep.any():
@@ -130,14 +139,16 @@ def beats_chance(
     return trusted, gains, rounds, None
 
 
-def two_groups(data: StackedDemos, members: np.ndarray, settings: FitSettings) -> np.ndarray:
+def two_groups(
+    data: StackedDemos, members: np.ndarray, settings: FitSettings, tally: Tally | None = None
+) -> np.ndarray:
     """Split ``members`` into two coherent groups by hard EM; returns the second group's mask.
 
     The second group starts as the member the pooled policy explains worst
     (per step), so a minority policy is seeded by one of its own
     demonstrations.
     """
-    pooled = fit_policy(data, members, settings)
+    pooled = fit_policy(data, members, settings, tally=tally)
     per_step = (
         np.bincount(
             data.demo,
@@ -152,8 +163,8 @@ def two_groups(data: StackedDemos, members: np.ndarray, settings: FitSettings) -
         group_a = members & ~group_b
         if not group_a.any() or not group_b.any():
             break
-        fit_a = fit_policy(data, group_a, settings)
-        fit_b = fit_policy(data, group_b, settings)
+        fit_a = fit_policy(data, group_a, settings, tally=tally)
+        fit_b = fit_policy(data, group_b, settings, tally=tally)
         delta = transition_log_likelihoods(data, fit_b.params) - transition_log_likelihoods(
             data, fit_a.params
         )
@@ -174,20 +185,21 @@ def crossfit_trust(data: StackedDemos, settings: TrustSettings, *, seed: int) ->
         seed: Seed of the fold assignments.
 
     """
+    tally = Tally()
     trusted, gains, rounds, pooled = beats_chance(
-        data, np.ones(data.n_demos, dtype=bool), settings, seed=seed
+        data, np.ones(data.n_demos, dtype=bool), settings, seed=seed, tally=tally
     )
     split_gain, dropped = float("nan"), 0
     if settings.split and trusted.sum() >= 3:
-        group_b = two_groups(data, trusted, settings.fit)
+        group_b = two_groups(data, trusted, settings.fit, tally)
         group_a = trusted & ~group_b
         if group_a.any() and group_b.any():
             if pooled is None:
-                pooled = heldout(data, trusted, settings.fit, seed=seed).totals
+                pooled = heldout(data, trusted, settings.fit, seed=seed, tally=tally).totals
             split = np.where(
                 group_a,
-                heldout(data, group_a, settings.fit, seed=seed).totals,
-                heldout(data, group_b, settings.fit, seed=seed).totals,
+                heldout(data, group_a, settings.fit, seed=seed, tally=tally).totals,
+                heldout(data, group_b, settings.fit, seed=seed, tally=tally).totals,
             )
             gain = split - pooled
             larger_a = (group_a.sum(), data.lengths[group_a].sum()) >= (
@@ -199,8 +211,14 @@ def crossfit_trust(data: StackedDemos, settings: TrustSettings, *, seed: int) ->
             if split_gain > settings.split_evidence and gain[trusted].sum() > 0:
                 dropped = int(smaller.sum())
                 # The kept group is tested against chance again with its own fits.
-                trusted, gains, more, _ = beats_chance(data, kept, settings, seed=seed)
+                trusted, gains, more, _ = beats_chance(data, kept, settings, seed=seed, tally=tally)
                 rounds += more
     return Trust(
-        trusted=trusted, gains=gains, rounds=rounds, split_gain=split_gain, split_dropped=dropped
+        trusted=trusted,
+        gains=gains,
+        rounds=rounds,
+        split_gain=split_gain,
+        split_dropped=dropped,
+        inner_fits=tally.fits,
+        iterations=tally.iterations,
     )
