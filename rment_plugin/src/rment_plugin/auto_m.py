@@ -1,4 +1,10 @@
-"""Choosing ``M``, the number of trusted demonstrations, from the data.
+"""Choosing ``M`` from the data in-sample: RM-ENT's ``trust = "in-sample"`` rule.
+
+This was the first automatic rule and is kept as an option; the default,
+``trust = "crossfit"`` (:mod:`rment_plugin.trust`), scores each
+demonstration by a policy it did not help fit (which removes the "features
+that memorize" failure mode below) and splits off a coherent wrong group
+(the "coherent wrong policy" mode, where the split finds it).
 
 The paper needs ``M``, "the minimum number of demonstrations we can trust",
 from the user, who rarely knows it. ``M = "auto"`` replaces that guess by a
@@ -126,8 +132,17 @@ class BeatsUniform:
         return 2**n_demos - 1
 
     def neighbours(self, weights: np.ndarray) -> list[np.ndarray]:
-        """None: the restarts, not local moves, deal with this step's local optima."""
+        """None: the restarts and the exchange pass deal with this step's local optima."""
         return []
+
+    def swaps(self, weights: np.ndarray, scores: np.ndarray) -> Iterator[np.ndarray]:
+        """Add or drop one demonstration (never all): this step's one-move neighbourhood."""
+        order = np.argsort(np.where(weights > 0, scores, -scores), kind="stable")
+        for d in order:
+            toggled = weights.copy()
+            toggled[d] = 1.0 - toggled[d]
+            if toggled.any():
+                yield toggled
 
     def vertices(self, n_demos: int) -> Iterator[np.ndarray]:
         """Non-empty subsets by size, then lexicographically."""

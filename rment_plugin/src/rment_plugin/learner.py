@@ -9,17 +9,28 @@ demonstrations are the ones the policy explains best:
     min_{λ, w}  −(1/M) Σ_d w_d c_d(λ)   s.t.  Σ_d w_d = M,  0 <= w_d <= 1,
 
 with ``c_d`` demonstration ``d``'s average log-likelihood. The features are
-``f(s, a) = phi(s) ⊗ e_a`` with the task's state feature map ``phi``.
+``f(s, a) = phi(s) ⊗ e_a`` with a state feature map ``phi``, chosen from the
+data (:mod:`rment_plugin.choice`: the standardized observation with a bias,
+or the task's default map, whichever predicts held-out trusted
+demonstrations better) unless forced with ``feature_choice`` or ``features``.
 
-Choosing the weights and imitating ask different things of the policy, so
-the weights are chosen with a smoother one (``phi.coarsened()`` and a larger
-L2: it cannot fit a wrong demonstration in the states only it visits) and the
-final policy is then fitted at those weights with ``phi`` and a small L2 (it
-must be precise). Both feature maps are fitted to the trusted demonstrations'
-states, refitted when the trusted set changes.
-:mod:`rment_plugin.solver` solves the problem (convex L-BFGS inner fits,
-exact top-M weight steps, restarts, exact enumeration for small cases);
-:mod:`rment_plugin.auto_m` chooses ``M`` when the user does not give it.
+``M = "auto"`` (the default) decides trust with the cross-fitted rule of
+:mod:`rment_plugin.trust`: a demonstration is trusted when a policy fitted to
+the *other* trusted demonstrations predicts it better than chance by
+``evidence`` nats in total, and when the trusted demonstrations hold two
+coherent groups the larger is kept. The final policy is then fitted to the
+trusted demonstrations with the small L2 ``l2``. ``trust = "in-sample"`` is
+the first implementation's rule (:mod:`rment_plugin.auto_m`).
+
+With ``M`` given, the paper's problem is solved (:mod:`rment_plugin.solver`:
+convex L-BFGS inner fits, exact top-M weight steps, restarts, an exchange
+pass, exact enumeration for small cases). Choosing the weights and imitating
+ask different things of the policy there, so the weights are chosen with a
+smoother one (the policy map's ``coarsened()`` and a larger L2: it cannot fit
+a wrong demonstration in the states only it visits) and the final policy is
+then fitted at those weights with the policy map and a small L2. Both maps
+are fitted to the trusted demonstrations' states, refitted when the trusted
+set changes.
 """
 
 from __future__ import annotations
@@ -38,16 +49,21 @@ from harness.learner import FitResult, Learner
 from harness.options import OptionError
 from harness.task import Task
 from rment_plugin.auto_m import solve_auto
+from rment_plugin.choice import CHOICES, candidates, choose_features
+from rment_plugin.crossfit import LENGTH_RULES, FitSettings, demo_weights
 from rment_plugin.data import stack_demos, stack_observations
 from rment_plugin.likelihood import WeightedMaxEnt
 from rment_plugin.policy import LogLinearPolicy
 from rment_plugin.solver import BLAS_THREADS, SearchSettings, solve_top_m
+from rment_plugin.trust import TrustSettings, crossfit_trust
 
 if TYPE_CHECKING:
     from imitation.data.types import Trajectory
 
 #: Most solves while the feature map is refitted to the trusted demonstrations.
 MAX_SOLVES = 3
+#: The values of the ``trust`` option.
+TRUST_RULES = ("crossfit", "in-sample")
 
 
 @dataclass(frozen=True)
@@ -70,16 +86,41 @@ class RMENTOptions:
             can fit a wrong demonstration in the states only it visits
             (on MountainCar, 5 of 6 flipped demonstrations beat chance with
             1e-5), while a smoother one has to agree with the majority there.
-        restarts: Most single-demonstration starts of the alternation.
+        restarts: Most single-demonstration starts of the alternation (every
+            demonstration is a start up to this many; a seeded sample beyond,
+            so the fit time stays linear in the data). Each start is screened
+            with cheap loose fits first, and the best end point is followed by
+            the exchange pass (:mod:`rment_plugin.solver`).
         exact_limit: Enumerate every candidate weight vertex (exact global
             optimum) when there are at most this many.
         tol: L-BFGS tolerance on the relative decrease and the gradient.
         max_iter: Most L-BFGS iterations per inner fit.
         max_rounds: Most alternation rounds per start.
+        trust: How ``M = "auto"`` decides: ``"crossfit"`` (each
+            demonstration judged by a policy it did not help fit, and the
+            largest coherent group kept; :mod:`rment_plugin.trust`) or
+            ``"in-sample"`` (the first implementation's rule,
+            :mod:`rment_plugin.auto_m`). Ignored when ``M`` is given.
+        feature_choice: ``"auto"`` (the candidate map with the best held-out
+            likelihood on the trusted demonstrations, :mod:`rment_plugin.choice`),
+            ``"linear"`` (the standardized observation with a bias) or
+            ``"task"`` (the task's default map).
+        length: How a demonstration's length enters ``M = "auto"`` with
+            ``trust = "crossfit"``: ``"total"`` (every transition weighs the
+            same, and trust needs ``evidence`` nats in total) or ``"average"``
+            (the paper's per-demonstration average).
+        folds: Folds of the cross-fitted scores (whole demonstrations).
+        evidence: Held-out nats above chance a demonstration needs in total
+            to be trusted (``trust = "crossfit"``, ``length = "total"``).
+        split: Look for a second coherent group among the trusted
+            demonstrations and keep the larger (``trust = "crossfit"``).
+        split_evidence: Held-out nats per step, on the smaller group, by which
+            two groups must explain the data better than one for a split.
         features: State feature map ``phi`` of the policy (unfitted); ``None``
-            uses the task's default. Settable from Python, not from ``--opt``.
-        select_features: Feature map of the fits that choose the weights;
-            ``None`` uses ``features.coarsened()`` (for the same reason as
+            uses ``feature_choice``. Settable from Python, not from ``--opt``.
+        select_features: Feature map of the fits that choose the weights when
+            ``M`` is given or ``trust = "in-sample"``; ``None`` uses the
+            policy map's ``coarsened()`` (for the same reason as
             ``select_l2``: with the 15 x 15 RBF grid a pair of flipped
             MountainCar demonstrations can outvote one clean one locally; with
             the 7 x 7 grid they cannot). Settable from Python only.
@@ -89,11 +130,18 @@ class RMENTOptions:
     M: int | float | str = "auto"
     l2: float = 1e-5
     select_l2: float = 1e-3
-    restarts: int = 10
+    restarts: int = 20
     exact_limit: int = 512
     tol: float = 1e-8
     max_iter: int = 1000
     max_rounds: int = 50
+    trust: str = "crossfit"
+    feature_choice: str = "auto"
+    length: str = "total"
+    folds: int = 5
+    evidence: float = 3.0
+    split: bool = True
+    split_evidence: float = 0.1
     features: FeatureMap | None = None
     select_features: FeatureMap | None = None
 
@@ -119,6 +167,18 @@ class RMENTOptions:
             raise OptionError(
                 "RM-ENT options 'tol' must be positive and 'max_iter', 'max_rounds' >= 1."
             )
+        for name, allowed in (
+            ("trust", TRUST_RULES),
+            ("feature_choice", CHOICES),
+            ("length", LENGTH_RULES),
+        ):
+            if getattr(self, name) not in allowed:
+                raise OptionError(
+                    f"RM-ENT option '{name}' must be one of {', '.join(allowed)}; "
+                    f"got {getattr(self, name)!r}."
+                )
+        if self.folds < 2:
+            raise OptionError(f"RM-ENT option 'folds' must be >= 2, got {self.folds}.")
 
     def trusted_mass(self, n_demos: int) -> float | None:
         """Return ``M`` for ``n_demos`` demonstrations, ``None`` when it is chosen automatically.
@@ -156,7 +216,8 @@ class RMENT(Learner):
     chosen or given), ``M_option``, ``objective``, ``method`` (``enumeration``
     or ``alternation``), ``starts`` and ``screened_out`` (restarts tried and
     dropped after screening), ``rounds``, ``inner_fits``, ``iterations``
-    (L-BFGS, over all fits), ``unconverged``, ``n_transitions``,
+    (L-BFGS, over all fits), ``unconverged``, ``swaps`` (improving
+    exchanges of the final exchange pass), ``n_transitions``,
     ``n_select_features`` and ``n_features`` (of the two feature maps),
     ``solves`` (how often the weights were chosen while the feature maps were
     refitted to the trusted demonstrations, at most ``MAX_SOLVES``), and
@@ -171,13 +232,104 @@ class RMENT(Learner):
             raise ValueError(
                 f"RM-ENT needs a discrete action space; task '{task.env}' has {task.action_space}."
             )
-        feature_map = options.features if options.features is not None else task.features
-        if feature_map is None:
-            raise ValueError(
-                f"Task '{task.env}' has no default feature map; give RM-ENT one with "
-                "RMENTOptions(features=...)."
-            )
+        if options.features is not None:
+            maps = {"given": options.features}
+        else:
+            maps = candidates(task, options.feature_choice)
         n_actions = int(task.action_space.n)
+        mass = options.trusted_mass(len(demos))
+        with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+            if mass is None and options.trust == "crossfit":
+                fitted = self._crossfit(demos, maps, n_actions, seed=seed)
+            else:
+                fitted = self._paper_problem(demos, maps, n_actions, mass, seed=seed)
+        weights, policy_map, policy_weights, diagnostics = fitted
+        policy_data = stack_demos(demos, policy_map, n_actions)
+        with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+            policy_fit = WeightedMaxEnt(policy_data, policy_weights, options.l2).solve(
+                None, tol=options.tol, max_iter=options.max_iter
+            )
+        diagnostics.update(
+            {
+                "M_option": options.M,
+                "uniform_score": -math.log(n_actions),
+                "n_transitions": int(len(policy_data.actions)),
+                "n_features": policy_data.n_features,
+                "policy_iterations": policy_fit.iterations,
+                "policy_converged": policy_fit.converged,
+            }
+        )
+        return FitResult(
+            policy=LogLinearPolicy(policy_map, policy_fit.params, seed),
+            weights=weights,
+            diagnostics=diagnostics,
+        )
+
+    def _crossfit(
+        self,
+        demos: Sequence[Trajectory],
+        maps: dict[str, FeatureMap],
+        n_actions: int,
+        *,
+        seed: int,
+    ) -> tuple[np.ndarray, FeatureMap, np.ndarray, dict]:
+        """``M = "auto"`` by the cross-fitted rule, with the feature map chosen on the trusted."""
+        options: RMENTOptions = self.options
+        fit_settings = FitSettings(l2=options.select_l2, length=options.length, folds=options.folds)
+        settings = TrustSettings(
+            fit=fit_settings,
+            evidence=options.evidence,
+            split=options.split,
+            split_evidence=options.split_evidence,
+        )
+        # Trust is decided with the first candidate (the linear map when the
+        # observations are vectors: few parameters, so its held-out scores are
+        # sharp, and cheap); the policy's map is then chosen on the trusted
+        # demonstrations, where a corrupted majority cannot sway the choice.
+        trust_name, trust_map = next(iter(maps.items()))
+        trust_map = trust_map.fit(stack_observations(demos))
+        data = stack_demos(demos, trust_map, n_actions)
+        trust = crossfit_trust(data, settings, seed=seed)
+        trusted = trust.trusted
+        m = float(trusted.sum())
+        name, policy_map, choice_scores = choose_features(
+            demos, trusted, maps, n_actions, options.select_l2, options.length, seed=seed
+        )
+        policy_data = stack_demos(demos, policy_map, n_actions)
+        per_step = trust.gains if options.length == "average" else trust.gains / data.lengths
+        diagnostics = {
+            "M": m,
+            "trust": "crossfit",
+            "features": name,
+            "feature_scores": choice_scores,
+            "scores": (per_step - math.log(n_actions)).tolist(),
+            "gains": trust.gains.tolist(),
+            "split_gain": trust.split_gain,
+            "split_dropped": trust.split_dropped,
+            "rounds": trust.rounds,
+            "inner_fits": trust.inner_fits,
+            "iterations": trust.iterations,
+            "trust_features": trust_name,
+            "n_select_features": data.n_features,
+        }
+        return (
+            trusted / m,
+            policy_map,
+            demo_weights(policy_data, trusted, options.length),
+            diagnostics,
+        )
+
+    def _paper_problem(
+        self,
+        demos: Sequence[Trajectory],
+        maps: dict[str, FeatureMap],
+        n_actions: int,
+        mass: float | None,
+        *,
+        seed: int,
+    ) -> tuple[np.ndarray, FeatureMap, np.ndarray, dict]:
+        """The paper's problem for a given ``M`` (or the in-sample automatic rule)."""
+        options: RMENTOptions = self.options
         settings = SearchSettings(
             l2=options.select_l2,
             tol=options.tol,
@@ -185,12 +337,6 @@ class RMENT(Learner):
             max_rounds=options.max_rounds,
             restarts=options.restarts,
             exact_limit=options.exact_limit,
-        )
-        mass = options.trusted_mass(len(demos))
-        select_map = (
-            options.select_features
-            if options.select_features is not None
-            else feature_map.coarsened()
         )
         # Data-driven feature maps (standardization, RBF grid range) should
         # describe the states of the demonstrations the policy imitates, not
@@ -200,6 +346,14 @@ class RMENT(Learner):
         trusted = np.ones(len(demos), dtype=bool)
         fitted, solves = None, 0
         while solves < MAX_SOLVES:
+            name, policy_map, choice_scores = choose_features(
+                demos, trusted, maps, n_actions, options.select_l2, "average", seed=seed
+            )
+            select_map = (
+                options.select_features
+                if options.select_features is not None
+                else maps[name].coarsened()
+            )
             refitted = select_map.fit(stack_observations(_subset(demos, trusted)))
             if refitted is fitted:  # a map that does not depend on the data
                 break
@@ -214,19 +368,15 @@ class RMENT(Learner):
                 break
             trusted = solution.weights > 0
         m = solution.mass
-        # The policy: the task's (finer) features, fitted to the trusted states,
-        # and the small L2, at the chosen weights.
-        policy_map = feature_map.fit(stack_observations(_subset(demos, solution.weights > 0)))
-        policy_data = stack_demos(demos, policy_map, n_actions)
-        with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
-            policy_fit = WeightedMaxEnt(policy_data, solution.weights / m, options.l2).solve(
-                None, tol=options.tol, max_iter=options.max_iter
-            )
+        # The policy: the (finer) policy map, fitted to the trusted states, and
+        # the small L2, at the chosen weights.
+        policy_map = maps[name].fit(stack_observations(_subset(demos, solution.weights > 0)))
         diagnostics = {
             "M": m,
-            "M_option": options.M,
+            "trust": "in-sample" if mass is None else "given",
+            "features": name,
+            "feature_scores": choice_scores,
             "scores": solution.scores.tolist(),
-            "uniform_score": -math.log(n_actions),
             "objective": solution.objective,
             "method": solution.method,
             "starts": solution.starts,
@@ -235,18 +385,11 @@ class RMENT(Learner):
             "inner_fits": solution.inner_fits,
             "iterations": solution.iterations,
             "unconverged": solution.unconverged,
-            "n_transitions": int(len(data.actions)),
-            "n_select_features": data.n_features,
-            "n_features": policy_data.n_features,
+            "swaps": solution.swaps,
             "solves": solves,
-            "policy_iterations": policy_fit.iterations,
-            "policy_converged": policy_fit.converged,
+            "n_select_features": data.n_features,
         }
-        return FitResult(
-            policy=LogLinearPolicy(policy_map, policy_fit.params, seed),
-            weights=solution.weights / m,
-            diagnostics=diagnostics,
-        )
+        return solution.weights / m, policy_map, solution.weights / m, diagnostics
 
 
 def _subset(demos: Sequence[Trajectory], keep: np.ndarray) -> list[Trajectory]:
