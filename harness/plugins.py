@@ -1,6 +1,13 @@
-"""The three registries of the harness, read from the installed entry points."""
+"""The three registries of the harness, read from the installed entry points.
+
+A corruption's ``name`` and an environment spec's ``name`` are written into
+datasets and results, so each must equal the name of its entry point; loading
+one that declares another name is a :class:`~harness.registry.PluginLoadError`.
+"""
 
 from __future__ import annotations
+
+from operator import attrgetter
 
 from harness.corruption import Corruption, validate_corruption
 from harness.envs.spec import EnvSpec, validate_env_spec
@@ -9,20 +16,16 @@ from harness.registry import CORRUPTIONS_GROUP, ENVS_GROUP, LEARNERS_GROUP, Regi
 
 learners: Registry[type[Learner]] = Registry("learner", LEARNERS_GROUP, validate_learner)
 corruptions: Registry[type[Corruption]] = Registry(
-    "corruption", CORRUPTIONS_GROUP, validate_corruption
+    "corruption", CORRUPTIONS_GROUP, validate_corruption, declared_name=attrgetter("name")
 )
-envs: Registry[EnvSpec] = Registry("environment", ENVS_GROUP, validate_env_spec)
+envs: Registry[EnvSpec] = Registry(
+    "environment", ENVS_GROUP, validate_env_spec, declared_name=attrgetter("name")
+)
 
 
 def get_env(name: str) -> EnvSpec:
     """Return the environment registered as ``name``."""
-    spec = envs.load(name)
-    if spec.name != name:
-        raise ValueError(
-            f"Environment entry point '{name}' (distribution "
-            f"'{envs.info(name).distribution}') holds a spec named '{spec.name}'."
-        )
-    return spec
+    return envs.load(name)
 
 
 def make_learner(name: str, options=None) -> Learner:

@@ -74,16 +74,63 @@ def test_unknown_name_without_close_match_has_no_suggestion(plugin_root: Path) -
     assert "Known learners: bc." in str(info.value)
 
 
-def test_duplicate_name_names_both_distributions(plugin_root: Path) -> None:
-    make_distribution(plugin_root, "fake-a", {"bc": "fakeplug_a:Good"})
+def test_duplicate_name_is_listed_and_only_its_use_fails(plugin_root: Path) -> None:
+    write_module(plugin_root, "fakeplug_a", GOOD_LEARNER)
+    make_distribution(plugin_root, "fake-a", {"bc": "fakeplug_a:Good", "good": "fakeplug_a:Good"})
     make_distribution(plugin_root, "fake-b", {"bc": "fakeplug_b:Good"})
     registry = registry_from(plugin_root)
-    with pytest.raises(DuplicateNameError) as info:
-        registry.names()
-    message = str(info.value)
-    assert "'bc' is registered twice" in message
-    assert "'fake-a' (fakeplug_a:Good)" in message
-    assert "'fake-b' (fakeplug_b:Good)" in message
+
+    assert registry.names() == ["bc", "good"]
+    assert [(i.name, i.distribution) for i in registry.infos()] == [
+        ("bc", "fake-a"),
+        ("bc", "fake-b"),
+        ("good", "fake-a"),
+    ]
+    assert {n: [i.distribution for i in infos] for n, infos in registry.conflicts().items()} == {
+        "bc": ["fake-a", "fake-b"]
+    }
+    assert issubclass(registry.load("good"), Learner)
+    expected = (
+        "The learner name 'bc' is registered 2 times in entry-point group 'harness.learners': "
+        "by distribution 'fake-a' (fakeplug_a:Good) and by distribution 'fake-b' "
+        "(fakeplug_b:Good). Uninstall one of them or rename its entry point."
+    )
+    for use in (registry.load, registry.info):
+        with pytest.raises(DuplicateNameError, match=re.escape(expected)):
+            use("bc")
+    loaded, failed = registry.load_all()
+    assert list(loaded) == ["good"]
+    assert isinstance(failed["bc"], DuplicateNameError)
+
+
+def test_same_distribution_seen_twice_is_one_plugin(plugin_root: Path) -> None:
+    make_distribution(plugin_root / "site", "fake-a", {"bc": "fakeplug_a:Good"})
+    make_distribution(plugin_root / "build", "fake-a", {"bc": "fakeplug_a:Good"})
+    eps = [
+        ep
+        for root in ("site", "build")
+        for dist in metadata.distributions(path=[str(plugin_root / root)])
+        for ep in dist.entry_points
+    ]
+    registry = Registry("learner", GROUP, validate_learner, entry_points=eps)
+    assert registry.conflicts() == {}
+    assert registry.info("bc").distribution == "fake-a"
+
+
+def test_plugin_declaring_another_name_is_a_load_error(plugin_root: Path) -> None:
+    write_module(plugin_root, "fakeplug_named", "class Named:\n    name = 'flip'\n")
+    make_distribution(plugin_root, "fake-named", {"flip2": "fakeplug_named:Named"})
+    eps = [
+        ep for dist in metadata.distributions(path=[str(plugin_root)]) for ep in dist.entry_points
+    ]
+    registry = Registry("corruption", GROUP, declared_name=lambda obj: obj.name, entry_points=eps)
+    expected = (
+        "The corruption 'flip2' from distribution 'fake-named' (entry point "
+        "'fakeplug_named:Named' in group 'harness.learners') failed to load: ValueError: it "
+        "declares the name 'flip'; a corruption must be registered under its own name"
+    )
+    with pytest.raises(PluginLoadError, match=re.escape(expected)):
+        registry.load("flip2")
 
 
 def test_failing_plugin_is_reported_with_its_distribution_and_others_still_load(

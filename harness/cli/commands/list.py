@@ -8,7 +8,8 @@ import json
 from typing import Any
 
 from harness import plugins
-from harness.registry import PluginLoadError, Registry
+from harness.cli.pipe import tolerate_closed_pipe
+from harness.registry import PluginInfo, PluginLoadError, Registry
 
 HELP = "List every registered learner, corruption and environment with its distribution."
 
@@ -18,17 +19,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def _describe(registry: Registry, name: str) -> dict[str, Any]:
-    info = registry.info(name)
-    row: dict[str, Any] = {
-        "name": name,
+def _facts(info: PluginInfo) -> dict[str, Any]:
+    return {
+        "name": info.name,
         "distribution": info.distribution,
         "version": info.version,
         "entry_point": info.value,
     }
+
+
+def _describe(registry: Registry, name: str) -> dict[str, Any]:
+    row = _facts(registry.info(name))
     try:
-        obj = plugins.get_env(name) if registry is plugins.envs else registry.load(name)
-    except (PluginLoadError, ValueError) as exc:
+        obj = registry.load(name)
+    except PluginLoadError as exc:
         row["error"] = str(exc)
         return row
     if registry is plugins.envs:
@@ -45,24 +49,71 @@ def _describe(registry: Registry, name: str) -> dict[str, Any]:
     return row
 
 
+def _conflicting(name: str, infos: list[PluginInfo]) -> list[dict[str, Any]]:
+    """One row per distribution registering ``name``; none is loaded, since neither is usable."""
+    rows = []
+    for info in infos:
+        others = [i.distribution for i in infos if i is not info]
+        row = _facts(info)
+        row["conflict"] = others
+        row["error"] = f"the name '{name}' is also registered by {', '.join(others)}"
+        rows.append(row)
+    return rows
+
+
 def collect() -> dict[str, list[dict[str, Any]]]:
-    """Describe every plugin of the three registries; load failures become ``error`` fields."""
+    """Describe every plugin of the three registries.
+
+    A plugin that fails to load gets an ``error`` field; a name that several
+    distributions register gets one row per distribution, each with ``conflict``
+    (the other distributions) and ``error``.
+    """
     sections = {
         "learners": plugins.learners,
         "corruptions": plugins.corruptions,
         "envs": plugins.envs,
     }
-    return {key: [_describe(reg, n) for n in reg.names()] for key, reg in sections.items()}
+    listing: dict[str, list[dict[str, Any]]] = {}
+    for section, registry in sections.items():
+        conflicts = registry.conflicts()
+        rows: list[dict[str, Any]] = []
+        for name in registry.names():
+            if name in conflicts:
+                rows.extend(_conflicting(name, conflicts[name]))
+            else:
+                rows.append(_describe(registry, name))
+        listing[section] = rows
+    return listing
 
 
+def _text(section: str, row: dict[str, Any]) -> str:
+    """Return the description cell as rich markup; plugin text is escaped."""
+    from rich.markup import escape
+
+    if "conflict" in row:
+        return f"[red]name conflict:[/red] {escape(row['error'])}; using it is an error"
+    if "error" in row:
+        return f"[red]failed to load:[/red] {escape(row['error'])}"
+    text = escape(row.get("description", ""))
+    if section == "envs":
+        ref = row["reference"]
+        if ref:
+            text += f" (random {ref['random']:.1f}, expert {ref['expert']:.1f})"
+        else:
+            text += " [yellow](no reference returns: scores are not normalized)[/yellow]"
+    return text
+
+
+@tolerate_closed_pipe
 def run(args: argparse.Namespace) -> int:
-    """Print the registries; exit 1 if any plugin failed to load."""
+    """Print the registries; exit 1 if any plugin failed to load or has a conflicting name."""
     listing = collect()
     failed = any("error" in row for rows in listing.values() for row in rows)
     if args.json:
         print(json.dumps(listing, indent=2))
         return int(failed)
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     console = Console()
@@ -71,12 +122,10 @@ def run(args: argparse.Namespace) -> int:
         for column in ("name", "distribution", "description"):
             table.add_column(column)
         for row in rows:
-            text = row.get("description", "")
-            if "error" in row:
-                text = f"[red]failed to load:[/red] {row['error']}"
-            elif section == "envs" and row["reference"]:
-                ref = row["reference"]
-                text += f" (random {ref['random']:.1f}, expert {ref['expert']:.1f})"
-            table.add_row(row["name"], f"{row['distribution']} {row['version']}", text)
+            table.add_row(
+                escape(row["name"]),
+                escape(f"{row['distribution']} {row['version']}"),
+                _text(section, row),
+            )
         console.print(table)
     return int(failed)
