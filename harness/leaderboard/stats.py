@@ -16,10 +16,15 @@
 The robustness score is this project's summary of a return-vs-corruption
 curve; see :func:`robustness_score`.
 
-Everything here is written with NumPy rather than depending on ``rliable``
-(whose pinned ``arch`` dependency would constrain this project's NumPy). Every
+Everything here is written with NumPy rather than depending on ``rliable``.
+rliable 1.2.0 does install beside this project's pins (numpy 1.26), but its
+import fails under pandas 3 (its dependency ``arch`` 7.2 calls pandas'
+``deprecate_kwarg`` with the old signature), and its bootstrap draws from
+NumPy's global generator whatever ``random_state`` it is given. Here every
 random draw comes from a generator built from an explicit seed, so the same
-scores always give the same intervals.
+scores always give the same intervals. ``tests/leaderboard/test_rliable.py``
+checks these functions against rliable where the optional extra ``rliable``
+is installed.
 """
 
 from __future__ import annotations
