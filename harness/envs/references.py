@@ -1,19 +1,44 @@
-"""Measuring the reference returns that normalize every score.
+"""Measuring, storing and checking the reference returns that normalize every score.
 
 ``R_random`` is the mean return of the uniform random policy and ``R_expert``
 that of the greedy expert, both measured with :func:`harness.evaluation.evaluate`
-(one seeded environment, consecutive episodes). The results live in the
-package data file ``harness/envs/references.json``, which
-:attr:`harness.envs.spec.EnvSpec.reference` reads; ``harness expert
-references`` re-measures and rewrites entries.
+(one seeded environment, consecutive episodes).
+
+File format
+-----------
+Each environment's references live in the package data file ``references.json``
+of its spec's ``reference_package`` (``harness.envs`` for the built-ins; a
+plugin names its own package and ships the file as package data), which
+:attr:`harness.envs.spec.EnvSpec.reference` reads. The file is one JSON object
+keyed by environment name::
+
+    {
+      "my-env": {
+        "random": -24.48,        # mean return of the uniform random policy
+        "expert": -8.0,          # mean return of the greedy expert
+        "episodes": 100,         # episodes each mean was measured over
+        "seed": 0,               # seed of the measurement
+        "random_std": 3.1,       # optional: standard deviations of the returns
+        "expert_std": 0.0
+      }
+    }
+
+(without the comments: they are not JSON). The keys are the fields of
+:class:`~harness.envs.spec.ReferenceReturns`. ``harness expert references --env
+NAME`` measures the entry and merges it into that file, keeping the other
+environments' entries. An environment without an entry still runs, but its
+normalized scores are missing; :func:`warn_missing` and :func:`warn_unnormalized`
+say so where scores are made and reported.
 """
 
 from __future__ import annotations
 
 import copy
 import json
-from collections.abc import Mapping
-from dataclasses import asdict
+import math
+import sys
+from collections.abc import Iterable, Mapping
+from dataclasses import asdict, fields
 from importlib import resources
 from pathlib import Path
 
@@ -70,26 +95,128 @@ def measure(spec: EnvSpec, *, episodes: int = 100, seed: int = 0) -> ReferenceRe
     )
 
 
-def references_path() -> Path:
-    """Return the package data file of the built-in environments' reference returns."""
-    return Path(str(resources.files("harness.envs").joinpath(REFERENCES_FILE)))
+def references_path(spec: EnvSpec | None = None) -> Path:
+    """Return the references file of ``spec``'s reference package (the built-ins' by default).
+
+    Raises:
+        ValueError: The package is not a folder on disk (e.g. inside a zip), so
+            the file cannot be written there.
+
+    """
+    package = "harness.envs" if spec is None else spec.reference_package
+    folder = resources.files(package)
+    if not isinstance(folder, Path):
+        raise ValueError(
+            f"The reference package '{package}' of environment '{spec.name if spec else package}' "
+            f"is not a folder on disk, so its {REFERENCES_FILE} cannot be written; give --out."
+        )
+    return folder / REFERENCES_FILE
+
+
+def read(path: Path) -> dict[str, ReferenceReturns]:
+    """Read a references file, checking it against the documented format.
+
+    Raises:
+        ValueError: It is not a JSON object of entries with the fields of
+            :class:`~harness.envs.spec.ReferenceReturns`; the message names the
+            file, the environment and the field.
+
+    """
+    table = json.loads(path.read_text())
+    if not isinstance(table, dict):
+        raise ValueError(f"{path}: expected a JSON object keyed by environment name.")
+    known = {f.name for f in fields(ReferenceReturns)}
+    entries = {}
+    for name, entry in table.items():
+        if not isinstance(entry, dict):
+            raise ValueError(f"{path}: the entry of '{name}' is not a JSON object.")
+        unknown = sorted(set(entry) - known)
+        missing = sorted({"random", "expert", "episodes", "seed"} - set(entry))
+        if unknown or missing:
+            raise ValueError(
+                f"{path}: the entry of '{name}' "
+                + (f"has unknown field(s) {', '.join(unknown)}" if unknown else "")
+                + (" and " if unknown and missing else "")
+                + (f"lacks field(s) {', '.join(missing)}" if missing else "")
+                + f"; the fields are {', '.join(sorted(known))}."
+            )
+        entries[name] = ReferenceReturns(**entry)
+    return entries
 
 
 def write(entries: Mapping[str, ReferenceReturns], path: Path | None = None) -> Path:
-    """Merge ``entries`` into the references file (other environments' entries stay).
+    """Merge ``entries`` into a references file (other environments' entries stay).
 
     Args:
         entries: Reference returns by environment name.
-        path: The file; the package data file by default.
+        path: The file; the built-in environments' package data file by default.
 
     Returns:
         The file written.
 
     """
     path = path or references_path()
-    table = json.loads(path.read_text()) if path.is_file() else {}
+    table = {name: asdict(ref) for name, ref in read(path).items()} if path.is_file() else {}
     table.update({name: asdict(ref) for name, ref in entries.items()})
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(dict(sorted(table.items())), indent=2) + "\n")
     tmp.replace(path)
     return path
+
+
+def _missing_message(env: str, where: str) -> str:
+    return (
+        f"warning: environment '{env}' has no reference returns ({where}), so its normalized "
+        f"scores are missing; measure them with `harness expert references --env {env}`."
+    )
+
+
+def warn_missing(envs: Iterable[str]) -> list[str]:
+    """Print a warning to stderr for each environment whose spec has no reference returns.
+
+    An environment that is not registered is skipped: the command reports that itself.
+
+    Returns:
+        The environments warned about.
+
+    """
+    from harness import plugins
+    from harness.registry import RegistryError
+
+    warned = []
+    for env in dict.fromkeys(envs):
+        try:
+            spec = plugins.get_env(env)
+        except RegistryError:
+            continue
+        if spec.reference is None:
+            where = f"no entry in {REFERENCES_FILE} of package '{spec.reference_package}'"
+            print(_missing_message(env, where), file=sys.stderr)
+            warned.append(env)
+    return warned
+
+
+def _is_number(value: object) -> bool:
+    try:
+        return not math.isnan(float(value))  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return False
+
+
+def warn_unnormalized(rows: Iterable[Mapping[str, object]]) -> list[str]:
+    """Print a warning to stderr for each environment none of whose ok rows has a normalized return.
+
+    Args:
+        rows: Raw result rows (from a store or a CSV export: ``env``,
+            ``status`` and ``normalized_return``, empty or ``None`` when missing).
+
+    Returns:
+        The environments warned about.
+
+    """
+    ok = [row for row in rows if row.get("status") == "ok"]
+    normalized = {str(row["env"]) for row in ok if _is_number(row.get("normalized_return"))}
+    warned = sorted({str(row["env"]) for row in ok} - normalized)
+    for env in warned:
+        print(_missing_message(env, "the rows carry raw returns only"), file=sys.stderr)
+    return warned

@@ -6,7 +6,9 @@
 * ``harness expert check`` evaluates every expert from its stored files,
   greedily over 100 episodes, and exits 1 if one falls below its bar.
 * ``harness expert references`` measures the random and expert returns and
-  merges them into ``harness/envs/references.json``.
+  merges them into the ``references.json`` of each environment's
+  ``reference_package`` (``harness/envs/references.json`` for the built-ins; a
+  plugin's own package for its environments), or into ``--out FILE``.
 """
 
 from __future__ import annotations
@@ -53,6 +55,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     refs.add_argument("--episodes", type=int, default=100, help="episodes per policy")
     refs.add_argument("--seed", type=int, default=0, help="seed of the measurement")
+    refs.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="merge into this file (default: references.json of each env's reference_package)",
+    )
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -115,17 +123,25 @@ def _check(args: argparse.Namespace) -> int:
 def _references(args: argparse.Namespace) -> int:
     from harness import plugins
     from harness.envs import catalog, references
+    from harness.registry import RegistryError
 
     names = args.env or [spec.name for spec in catalog.BUILTIN]
-    entries = {}
-    for name in names:
-        ref = references.measure(plugins.get_env(name), episodes=args.episodes, seed=args.seed)
-        entries[name] = ref
+    try:
+        specs = [plugins.get_env(name) for name in names]
+        paths = [args.out or references.references_path(spec) for spec in specs]
+    except (RegistryError, ValueError) as exc:
+        print(f"harness expert references: error: {exc}", file=sys.stderr)
+        return 2
+    by_path: dict[Path, dict] = {}
+    for spec, path in zip(specs, paths, strict=True):
+        ref = references.measure(spec, episodes=args.episodes, seed=args.seed)
+        by_path.setdefault(path, {})[spec.name] = ref
         print(
-            f"{name}: random {ref.random:.2f} ± {ref.random_std:.2f}, "
+            f"{spec.name}: random {ref.random:.2f} ± {ref.random_std:.2f}, "
             f"expert {ref.expert:.2f} ± {ref.expert_std:.2f}"
         )
-    print(f"wrote {references.write(entries)}")
+    for path, entries in by_path.items():
+        print(f"wrote {', '.join(entries)} to {references.write(entries, path)}")
     return 0
 
 

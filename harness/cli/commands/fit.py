@@ -161,8 +161,10 @@ def _print_report(report: dict[str, Any]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Fit, evaluate and print; exit 2 on a usage or data error."""
+    from harness.envs.references import warn_missing
     from harness.registry import RegistryError
 
+    warn_missing([args.env])
     try:
         report = fit_and_evaluate(args)
     except (RegistryError, ValueError) as exc:

@@ -90,6 +90,7 @@ def write_leaderboard(
 
 def run(args: argparse.Namespace) -> int:
     """Write the leaderboard; exit 2 when the rows cannot be read."""
+    from harness.envs.references import warn_unnormalized
     from harness.leaderboard.rows import read_csv, read_store
     from harness.sweep.store import StoreError
 
@@ -103,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
                 raise FileNotFoundError(f"No rows CSV at {args.rows}.")
             rows = read_csv(args.rows)
         rows = select_suite(rows, args.suite, source)
+        warn_unnormalized(rows)
         written = write_leaderboard(rows, source, args.out, args.gridworld)
     except (StoreError, OSError, ValueError) as exc:
         # RowError and GridworldTableError are ValueErrors naming the file, row and field.

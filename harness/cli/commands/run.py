@@ -138,6 +138,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the sweep; exit 0 if every job succeeded, 1 if some failed, 130 if interrupted."""
     from rich.console import Console
 
+    from harness.envs.references import warn_missing
     from harness.sweep.executors import WorkerStartupError
     from harness.sweep.runner import pending_jobs, print_summary, run_sweep
     from harness.sweep.store import ResultsStore, StoreError
@@ -145,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
     console = Console()
     try:
         spec = build_spec(args)
+        warn_missing(spec.envs)
         store = args.store or Path("results") / f"{spec.name}.sqlite"
         if args.dry_run:
             jobs = spec.jobs()
