@@ -156,13 +156,20 @@ def _setup_markdown(leaderboard: Leaderboard) -> str:
 
 
 def _readme(leaderboard: Leaderboard, slugs: list[str], gridworld: bool, reference: str) -> str:
+    from harness.sweep.spec import list_suites
+
     suite = leaderboard.suite
     board_links = [f"boards/{slug}.md" for slug in slugs]
+    bench = (
+        f"`harness bench --suite {suite}`"
+        if suite in list_suites()
+        else f'`harness bench --suite SUITE.toml` (the suite file with `name = "{suite}"`)'
+    )
     lines = [
         f"# Leaderboard: suite `{suite}`",
         "",
         f"Made from the {leaderboard.runs} result rows in {_link(ROWS_FILE, ROWS_FILE)}: "
-        f"`harness bench --suite {suite}` runs the suite into a results store and writes "
+        f"{bench} runs the suite into a results store and writes "
         f"this directory (`harness leaderboard --store STORE --suite {suite} --out DIR` "
         "does the second step for any store). "
         f"Inside this directory, `{_regenerate_command(gridworld)}` "

@@ -14,7 +14,7 @@ given by path. Every key except ``name`` and ``envs`` is optional::
     name = "example"                  # recorded in every row (column `suite`)
     description = "One line."
     envs = ["gridworld", "cartpole"]  # registry names (`harness list`)
-    corruptions = ["action-flip", "random"]
+    corruptions = ["action-flip", "step-noise"]
     n_clean = 10                      # clean demonstrations per job; an int or a list
     n_corrupted = [0, 2, 4]           # corrupted demonstrations added: the levels
     seeds = [0, 1, 2]                 # or a range: {start = 0, stop = 10}
@@ -26,13 +26,13 @@ given by path. Every key except ``name`` and ``envs`` is optional::
     # `learner` is the registry name and defaults to the label; every other
     # key is an option of the learner (its `Options` dataclass field).
     [learners.fem]
-    [learners.rment-strong]
+    [learners.rment-m10]
     learner = "rment"
-    lam = 0.5
+    M = 10                            # trust exactly 10 demonstrations
 
-    # Options of a corruption, by registry name.
-    [corruption_options.action-flip]
-    rate = 0.5
+    # Options of a corruption, by registry name (`harness describe step-noise`).
+    [corruption_options.step-noise]
+    p = 0.3
 
     # Per-environment overrides of any grid key above: corruptions, n_clean,
     # n_corrupted, seeds, eval_episodes, env_step_budget, corruption_options

@@ -55,7 +55,8 @@ def test_render_lists_every_file_and_is_deterministic(suite_rows) -> None:
 def test_readme_states_commands_normalization_budgets_and_versions(suite_rows) -> None:
     readme = report.render(suite_rows)["README.md"].decode()
     assert readme.startswith("# Leaderboard: suite `test`\n")
-    assert "`harness bench --suite test`" in readme
+    # "test" is not a shipped suite, so the command names a suite file.
+    assert '`harness bench --suite SUITE.toml` (the suite file with `name = "test"`)' in readme
     assert "`harness leaderboard --rows rows.csv --out .`" in readme
     assert "| mountaincar | -200.0 | -100.0 |" in readme
     assert "(R - R_random) / (R_expert - R_random)" in readme
@@ -63,6 +64,12 @@ def test_readme_states_commands_normalization_budgets_and_versions(suite_rows) -
     assert "| numpy | 1.26.4 |" in readme
     assert "[plot](plots/mountaincar--random.png)" in readme
     assert "[Detection of corrupted demonstrations](detection.md)" in readme
+
+
+def test_readme_names_a_shipped_suite_by_name(suite_rows) -> None:
+    rows = [{**row, "suite": "quick"} for row in suite_rows]
+    readme = report.render(rows)["README.md"].decode()
+    assert "`harness bench --suite quick` runs the suite" in readme
 
 
 def test_cli_writes_a_directory_that_regenerates_byte_for_byte(rows_file, tmp_path) -> None:
