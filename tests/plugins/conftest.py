@@ -38,9 +38,6 @@ def install(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Install
     """
     monkeypatch.syspath_prepend(str(tmp_path))
     before = set(sys.modules)
-    for registry in (plugins.learners, plugins.corruptions, plugins.envs):
-        monkeypatch.setattr(registry, "_entries", None)
-        monkeypatch.setattr(registry, "_loaded", {})
 
     def _install(
         name: str,
@@ -54,7 +51,11 @@ def install(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Install
                 if parent != Path("."):
                     (tmp_path / parent / "__init__.py").touch()
             path.with_suffix(".py").write_text(textwrap.dedent(source))
-        return write_distribution(tmp_path, name, entry_points)
+        info = write_distribution(tmp_path, name, entry_points)
+        for registry in (plugins.learners, plugins.corruptions, plugins.envs):
+            monkeypatch.setattr(registry, "_entries", None)
+            monkeypatch.setattr(registry, "_loaded", {})
+        return info
 
     yield _install
     for module in set(sys.modules) - before:
