@@ -5,7 +5,7 @@ environments are found through entry points and loaded on first use
 (:mod:`harness.plugins`).
 """
 
-from harness.corruption import Corruption
+from harness.corruption import Corrupted, Corruption
 from harness.dataset import Demonstrations
 from harness.envs.spec import EnvSpec, ReferenceReturns
 from harness.learner import FitResult, Learner, Policy
@@ -14,6 +14,7 @@ from harness.task import Task
 __version__ = "0.1.0"
 
 __all__ = [
+    "Corrupted",
     "Corruption",
     "Demonstrations",
     "EnvSpec",
