@@ -27,8 +27,8 @@ keyed by environment name::
 :class:`~harness.envs.spec.ReferenceReturns`. ``harness expert references --env
 NAME`` measures the entry and merges it into that file, keeping the other
 environments' entries. An environment without an entry still runs, but its
-normalized scores are missing; :func:`harness.cli.warnings.warn_missing` and :func:`warn_unnormalized`
-say so where scores are made and reported.
+normalized scores are missing; :func:`harness.cli.warnings.warn_missing` and
+:func:`warn_unnormalized` say so where scores are made and reported.
 """
 
 from __future__ import annotations
