@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from harness.cli import main
-from harness.leaderboard.rows import rows_csv
+from harness.sweep.row import rows_csv
 
 
 def test_leaderboard_warns_about_an_env_without_normalized_returns(
