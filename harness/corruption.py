@@ -11,12 +11,12 @@ corruption only says how it makes wrong demonstrations (:meth:`Corruption._corru
   seed, are corrupted in place (their positions keep their order).
 * The input is never mutated; the result is a new :class:`Demonstrations`
   whose ``corrupted`` labels are the ground truth, whose ``sources`` name the
-  corruption, whose ``seed`` is the corruption's seed and whose ``info``
-  appends a record of this corruption to ``info["corruptions"]`` and keeps
-  ``info["episode_seeds"]`` aligned with the trajectories. The record holds
-  the corruption's ``name``, ``options``, ``count``, ``replace`` and ``seed``,
-  the ``indices`` it corrupted and, for a relabeling corruption, the share of
-  actions it changed in each (``changed_fraction``; ``None`` otherwise).
+  corruption, whose ``seed`` is the corruption's seed, whose ``corruptions``
+  end with a :class:`~harness.dataset.CorruptionRecord` of this corruption
+  (its name, options, count, mode, seed, the indices it corrupted and, for a
+  relabeling corruption, the share of actions it changed in each), whose
+  ``episode_seeds`` stay aligned with the trajectories and whose
+  ``clean_seed`` is the clean dataset's seed.
 * A corruption that relabels must change at least one action of every
   demonstration it labels as corrupted; :meth:`apply` checks it, so the labels
   are exact.
@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from harness.dataset import Demonstrations
+from harness.dataset import CorruptionRecord, Demonstrations
 from harness.options import NoOptions, build_options, options_as_dict
 from harness.seeding import derive_seed
 
@@ -44,13 +44,6 @@ if TYPE_CHECKING:  # imitation imports torch; keep `import harness` light.
     from imitation.data.types import TrajectoryWithRew
 
     from harness.envs.spec import EnvSpec
-
-#: ``info`` key of the per-trajectory reset seeds that replay each trajectory's states.
-EPISODE_SEEDS = "episode_seeds"
-#: ``info`` key of the list of corruption records, oldest first.
-CORRUPTIONS = "corruptions"
-#: ``info`` key of the seed of the clean dataset a corrupted one was made from.
-CLEAN_SEED = "clean_seed"
 
 
 @dataclass(frozen=True)
@@ -151,15 +144,15 @@ class Corruption(abc.ABC):
                 _changed_fraction(self.label, before, after, target)
                 for before, after, target in zip(originals, made.trajectories, targets, strict=True)
             ]
-        record = {
-            "name": self.label,
-            "options": options_as_dict(self.options),
-            "count": count,
-            "replace": replace,
-            "seed": seed,
-            "indices": targets,
-            "changed_fraction": changed,
-        }
+        record = CorruptionRecord(
+            name=self.label,
+            options=options_as_dict(self.options),
+            count=count,
+            replace=replace,
+            seed=seed,
+            indices=tuple(targets),
+            changed_fraction=None if changed is None else tuple(changed),
+        )
         new_seeds = original_seeds if made.episode_seeds is None else list(made.episode_seeds)
         return _merge(demos, spec, seed, self.label, targets, made.trajectories, new_seeds, record)
 
@@ -171,7 +164,7 @@ class Corruption(abc.ABC):
             clean = np.flatnonzero(~demos.corrupted)
             rng = np.random.default_rng(derive_seed(seed, "targets"))
             targets = sorted(int(i) for i in rng.choice(clean, size=count, replace=False))
-            seeds = _aligned_episode_seeds(demos)
+            seeds = demos.aligned_episode_seeds()
             return (
                 targets,
                 tuple(demos.trajectories[i] for i in targets),
@@ -184,7 +177,7 @@ class Corruption(abc.ABC):
         # of one seed relabels the same expert states.
         expert = self._expert_demos(spec, count, seed=derive_seed(seed, "expert-states"))
         _check_disjoint(demos, expert)
-        return targets, expert.trajectories, _aligned_episode_seeds(expert)
+        return targets, expert.trajectories, expert.aligned_episode_seeds()
 
     def _expert_demos(self, spec: EnvSpec, count: int, *, seed: int) -> Demonstrations:
         """Return ``count`` fresh expert demonstrations to relabel in add mode."""
@@ -223,25 +216,30 @@ def _merge(
     targets: list[int],
     made: Sequence[TrajectoryWithRew],
     made_seeds: list[int | None],
-    record: dict[str, Any],
+    record: CorruptionRecord,
 ) -> Demonstrations:
     """Return ``demos`` with ``made`` at ``targets``; targets past the end are appended."""
-    extra = len(targets) if not record["replace"] else 0
+    extra = len(targets) if not record.replace else 0
     trajectories = [*demos.trajectories, *[None] * extra]
     corrupted = np.concatenate([demos.corrupted, np.zeros(extra, dtype=bool)])
     sources = [*demos.sources, *[""] * extra]
-    seeds = [*_aligned_episode_seeds(demos), *[None] * extra]
+    seeds = [*demos.aligned_episode_seeds(), *[None] * extra]
     for target, trajectory, episode_seed in zip(targets, made, made_seeds, strict=True):
         trajectories[target] = trajectory
         corrupted[target] = True
         sources[target] = label
         seeds[target] = episode_seed
-    info = copy.deepcopy(dict(demos.info))
-    info.setdefault(CLEAN_SEED, demos.seed)
-    if any(s is not None for s in seeds):
-        info[EPISODE_SEEDS] = seeds
-    info[CORRUPTIONS] = [*info.get(CORRUPTIONS, []), record]
-    return Demonstrations(tuple(trajectories), corrupted, spec.name, seed, tuple(sources), info)
+    return Demonstrations(
+        tuple(trajectories),
+        corrupted,
+        spec.name,
+        seed,
+        tuple(sources),
+        copy.deepcopy(dict(demos.info)),
+        episode_seeds=tuple(seeds) if any(s is not None for s in seeds) else None,
+        corruptions=(*demos.corruptions, record),
+        clean_seed=demos.seed if demos.clean_seed is None else demos.clean_seed,
+    )
 
 
 def _check_arguments(
@@ -264,22 +262,10 @@ def _check_arguments(
         )
 
 
-def _aligned_episode_seeds(demos: Demonstrations) -> list[int | None]:
-    seeds = demos.info.get(EPISODE_SEEDS)
-    if seeds is None:
-        return [None] * len(demos)
-    if len(seeds) != len(demos):
-        raise ValueError(
-            f"info['{EPISODE_SEEDS}'] has {len(seeds)} entries, but there are "
-            f"{len(demos)} trajectories."
-        )
-    return [None if s is None else int(s) for s in seeds]
-
-
 def _check_disjoint(demos: Demonstrations, expert: Demonstrations) -> None:
     """Refuse fresh expert demonstrations that replay an episode of the given ones."""
-    given = {s for s in _aligned_episode_seeds(demos) if s is not None}
-    shared = sorted(given.intersection(_aligned_episode_seeds(expert)))
+    given = {s for s in demos.aligned_episode_seeds() if s is not None}
+    shared = sorted(given.intersection(expert.aligned_episode_seeds()))
     if shared:
         raise ValueError(
             f"The fresh expert demonstrations share episode seeds {shared} with the given "

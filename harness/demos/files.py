@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
-from harness.dataset import Demonstrations
+from harness.dataset import CorruptionRecord, Demonstrations
 from harness.version import __version__
 
 if TYPE_CHECKING:
@@ -39,7 +39,7 @@ if TYPE_CHECKING:
 
 #: ``format`` field of ``meta.json``; bump the version on incompatible changes.
 FORMAT = "robust-il-harness/demonstrations"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 META_FILE = "meta.json"
 TRAJECTORIES_DIR = "trajectories"
 
@@ -155,6 +155,9 @@ def save(demos: Demonstrations, path: Path | str, *, overwrite: bool = False) ->
             "corrupted": [bool(c) for c in demos.corrupted],
             "sources": list(demos.sources),
             "info": info,
+            "episode_seeds": None if demos.episode_seeds is None else list(demos.episode_seeds),
+            "corruptions": [record.to_json() for record in demos.corruptions],
+            "clean_seed": demos.clean_seed,
             "dtypes": {"obs": first.obs.dtype.str, "acts": first.acts.dtype.str},
             "files": _digests(tmp),
         }
@@ -181,6 +184,9 @@ _REQUIRED_META = (
     "corrupted",
     "sources",
     "info",
+    "episode_seeds",
+    "corruptions",
+    "clean_seed",
     "dtypes",
     "files",
 )
@@ -449,6 +455,17 @@ def load(path: Path | str, spec: EnvSpec | None = None) -> Demonstrations:
             field="n_trajectories",
         )
     validate(trajectories, where, spec)
+    try:
+        corruptions = tuple(CorruptionRecord.from_json(r) for r in meta["corruptions"])
+    except (TypeError, ValueError) as exc:
+        raise DatasetError(meta_path, str(exc), field="corruptions") from exc
+    seeds = meta["episode_seeds"]
+    if seeds is not None and len(seeds) != len(trajectories):
+        raise DatasetError(
+            meta_path,
+            f"has {len(seeds)} entries, but {where} holds {len(trajectories)} trajectories.",
+            field="episode_seeds",
+        )
     return Demonstrations(
         tuple(trajectories),
         np.asarray(meta["corrupted"], dtype=bool),
@@ -456,4 +473,7 @@ def load(path: Path | str, spec: EnvSpec | None = None) -> Demonstrations:
         meta["seed"],
         tuple(meta["sources"]),
         meta["info"],
+        episode_seeds=None if seeds is None else tuple(seeds),
+        corruptions=corruptions,
+        clean_seed=meta["clean_seed"],
     )

@@ -41,7 +41,7 @@ def from_minari(dataset: str | Path, spec: EnvSpec) -> Demonstrations:
 
     Needs ``minari`` 0.4.x (the last series for Gymnasium 0.29); nothing is
     downloaded. Episode reset seeds that Minari recorded are kept in
-    ``info["episode_seeds"]``.
+    ``episode_seeds``.
 
     Raises:
         DatasetError: The dataset cannot be found or read, is of another
@@ -90,9 +90,13 @@ def from_minari(dataset: str | Path, spec: EnvSpec) -> Demonstrations:
         seeds.append(episode.seed)
     validate(trajectories, location, spec)
     info: dict[str, Any] = {"imported_from": "minari", "dataset_id": source.spec.dataset_id}
-    if all(s is not None for s in seeds):
-        info["episode_seeds"] = [int(s) for s in seeds]
     n = len(trajectories)
     return Demonstrations(
-        tuple(trajectories), np.zeros(n, dtype=bool), spec.name, None, ("expert",) * n, info
+        tuple(trajectories),
+        np.zeros(n, dtype=bool),
+        spec.name,
+        None,
+        ("expert",) * n,
+        info,
+        episode_seeds=tuple(int(s) for s in seeds) if all(s is not None for s in seeds) else None,
     )

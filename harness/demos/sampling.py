@@ -106,19 +106,20 @@ def expert_demonstrations(
 
     The expert is ``spec.load_expert(policy_seed(seed))``; actions are sampled
     from its stochastic policy unless ``deterministic``. ``info`` records the
-    episodes' reset seeds under ``"episode_seeds"``.
+    episodes' reset seeds as ``episode_seeds``.
     """
     if n < 1:
         raise ValueError(f"Need at least one demonstration, got n={n}.")
     expert = spec.load_expert(policy_seed(seed))
     trajectories = rollouts(spec, expert, n, seed=seed, deterministic=deterministic)
-    info = {
-        "policy": "expert",
-        "deterministic": deterministic,
-        "episode_seeds": episode_seeds(seed, n),
-    }
     return Demonstrations(
-        tuple(trajectories), np.zeros(n, dtype=bool), spec.name, seed, ("expert",) * n, info
+        tuple(trajectories),
+        np.zeros(n, dtype=bool),
+        spec.name,
+        seed,
+        ("expert",) * n,
+        {"policy": "expert", "deterministic": deterministic},
+        episode_seeds=tuple(episode_seeds(seed, n)),
     )
 
 

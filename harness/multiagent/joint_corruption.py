@@ -19,7 +19,7 @@ records included), and the result is split back into per-agent trajectories:
   agent by default) are labeled corrupted, the others are clean ``"expert"``
   trajectories. Their rewards are equal shares of the team reward, the only
   reward the centralized view reports.
-* ``info["episode_seeds"]`` holds each trajectory's joint episode seed, and the
+* ``episode_seeds`` holds each trajectory's joint episode seed, and the
   corruption's record gets ``episodes`` (the joint episodes it made) while its
   ``indices`` become the per-agent trajectories it labeled corrupted.
 
@@ -35,8 +35,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from harness.corruption import CLEAN_SEED, CORRUPTIONS, EPISODE_SEEDS
-from harness.dataset import Demonstrations
+from harness.dataset import CorruptionRecord, Demonstrations
 from harness.multiagent.centralized import decode_actions, joint_trajectory, split_joint_trajectory
 from harness.multiagent.sharing import TEAM_KEY, TeamLayout, agent_trajectories, joint_episodes
 from harness.seeding import derive_seed
@@ -59,9 +58,19 @@ def to_joint(
         for g in groups
     )
     info = copy.deepcopy({k: v for k, v in demos.info.items() if k != TEAM_KEY})
-    if EPISODE_SEEDS in info:
-        info[EPISODE_SEEDS] = [info[EPISODE_SEEDS][g[0]] for g in groups]
-    return Demonstrations(trajectories, corrupted, demos.env, demos.seed, sources, info), groups
+    seeds = demos.episode_seeds
+    joint = Demonstrations(
+        trajectories,
+        corrupted,
+        demos.env,
+        demos.seed,
+        sources,
+        info,
+        episode_seeds=None if seeds is None else tuple(seeds[g[0]] for g in groups),
+        corruptions=demos.corruptions,
+        clean_seed=demos.clean_seed,
+    )
+    return joint, groups
 
 
 def from_joint(
@@ -116,12 +125,11 @@ def from_joint(
         corrupted += labels
         sources += [result.sources[j] if label else "expert" for label in labels]
     info = copy.deepcopy(dict(result.info))
-    if EPISODE_SEEDS in info:
-        info[EPISODE_SEEDS] = [s for s in info[EPISODE_SEEDS] for _ in range(n)]
-    records = info.get(CORRUPTIONS, [])
-    if len(records) > len(given.info.get(CORRUPTIONS, [])):
-        _per_agent_record(records[-1], corrupted, n)
     info[TEAM_KEY] = TeamLayout.regular(team.agents, len(result)).to_info()
+    records = result.corruptions
+    if len(records) > len(given.corruptions):
+        records = (*records[:-1], _per_agent_record(records[-1], corrupted, n))
+    seeds = result.episode_seeds
     return Demonstrations(
         tuple(trajectories),
         np.array(corrupted, dtype=bool),
@@ -129,15 +137,17 @@ def from_joint(
         result.seed,
         tuple(sources),
         info,
+        episode_seeds=None if seeds is None else tuple(s for s in seeds for _ in range(n)),
+        corruptions=records,
+        clean_seed=result.clean_seed,
     )
 
 
-def _per_agent_record(record: dict[str, Any], corrupted: list[bool], n: int) -> None:
+def _per_agent_record(record: CorruptionRecord, corrupted: list[bool], n: int) -> CorruptionRecord:
     """Move joint ``indices`` to ``episodes``; ``indices`` then lists the corrupted trajectories."""
-    record["episodes"] = [int(j) for j in record["indices"]]
-    record["indices"] = [
-        j * n + k for j in record["episodes"] for k in range(n) if corrupted[j * n + k]
-    ]
+    episodes = tuple(int(j) for j in record.indices)
+    indices = tuple(j * n + k for j in episodes for k in range(n) if corrupted[j * n + k])
+    return dataclasses.replace(record, episodes=episodes, indices=indices)
 
 
 def corrupt_jointly(
@@ -181,7 +191,7 @@ def _relabel_fresh(
         )
     layout = TeamLayout.of(demos)
     fresh = team.generate(count, seed=derive_seed(seed, "expert-states"))
-    shared = sorted(set(demos.info.get(EPISODE_SEEDS) or []) & set(fresh.info[EPISODE_SEEDS]))
+    shared = sorted(set(demos.episode_seeds or []) & set(fresh.episode_seeds or []))
     if shared:
         raise ValueError(
             f"The fresh expert demonstrations share episode seeds {shared} with the given "
@@ -189,18 +199,18 @@ def _relabel_fresh(
         )
     made = corrupt_jointly(corruption, fresh, team, count, seed=seed, replace=True)
     info = copy.deepcopy(dict(demos.info))
-    info.setdefault(CLEAN_SEED, demos.seed)
-    if EPISODE_SEEDS in info:
-        info[EPISODE_SEEDS] = [*info[EPISODE_SEEDS], *made.info[EPISODE_SEEDS]]
     # The record of relabeling `made` in place, moved behind the given trajectories.
-    record = copy.deepcopy(made.info[CORRUPTIONS][-1])
-    record.update(
+    relabeling = made.corruptions[-1]
+    record = dataclasses.replace(
+        relabeling,
         replace=False,
-        indices=[i + len(demos) for i in record["indices"]],
-        episodes=[e + layout.n_episodes for e in record["episodes"]],
+        indices=tuple(i + len(demos) for i in relabeling.indices),
+        episodes=tuple(e + layout.n_episodes for e in relabeling.episodes or ()),
     )
-    info[CORRUPTIONS] = [*info.get(CORRUPTIONS, []), record]
     info[TEAM_KEY] = layout.extended(TeamLayout.of(made)).to_info()
+    seeds = None
+    if demos.episode_seeds is not None:
+        seeds = (*demos.episode_seeds, *made.aligned_episode_seeds())
     return Demonstrations(
         demos.trajectories + made.trajectories,
         np.concatenate([demos.corrupted, made.corrupted]),
@@ -208,4 +218,7 @@ def _relabel_fresh(
         seed,
         demos.sources + made.sources,
         info,
+        episode_seeds=seeds,
+        corruptions=(*demos.corruptions, record),
+        clean_seed=demos.seed if demos.clean_seed is None else demos.clean_seed,
     )

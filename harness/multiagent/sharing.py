@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 from imitation.data.types import TrajectoryWithRew
 
-from harness.corruption import EPISODE_SEEDS
 from harness.dataset import Demonstrations
 
 #: Key of the team layout in ``Demonstrations.info``.
@@ -221,7 +220,7 @@ def to_demonstrations(
         env: Registry name of the environment.
         seed: Seed the data was generated with.
         episode_seeds: Per joint episode, the reset seed that replays it;
-            stored per trajectory in ``info["episode_seeds"]``.
+            stored per trajectory in ``episode_seeds``.
         corrupted: Per-trajectory ground truth ``(len(episodes) * n_agents,)``;
             all clean if ``None``.
         sources: Per-trajectory sources; all ``"expert"`` if empty.
@@ -240,14 +239,17 @@ def to_demonstrations(
     if corrupted is None:
         corrupted = np.zeros(len(trajectories), dtype=bool)
     info = dict(info or {})
+    seeds = None
     if episode_seeds is not None:
         if len(episode_seeds) != len(episodes):
             raise ValueError(
                 f"Got {len(episode_seeds)} episode seeds for {len(episodes)} joint episodes."
             )
-        info[EPISODE_SEEDS] = [s for s in episode_seeds for _ in agents]
+        seeds = tuple(s for s in episode_seeds for _ in agents)
     info[TEAM_KEY] = TeamLayout.regular(agents, len(episodes)).to_info()
-    return Demonstrations(tuple(trajectories), corrupted, env, seed, tuple(sources), info)
+    return Demonstrations(
+        tuple(trajectories), corrupted, env, seed, tuple(sources), info, episode_seeds=seeds
+    )
 
 
 def joint_episodes(demos: Demonstrations) -> list[JointEpisode]:

@@ -30,7 +30,7 @@ def test_keeps_the_states_and_changes_every_action(grid, clean) -> None:
         np.testing.assert_array_equal(after.rews, before.rews)
         np.testing.assert_array_equal(after.acts, 3 - before.acts)
         assert np.all(after.acts != before.acts)
-    assert out.info["corruptions"][0]["changed_fraction"] == [1.0] * 4
+    assert out.corruptions[0].changed_fraction == (1.0,) * 4
 
 
 def test_added_demonstrations_relabel_real_expert_episodes(grid, clean) -> None:
@@ -38,10 +38,10 @@ def test_added_demonstrations_relabel_real_expert_episodes(grid, clean) -> None:
     for i in range(4, 7):
         flipped = out.trajectories[i]
         # Undo the flip and replay from the recorded seed: the expert's episode.
-        expert = replay(grid, 3 - flipped.acts, out.info["episode_seeds"][i])
+        expert = replay(grid, 3 - flipped.acts, out.aligned_episode_seeds()[i])
         np.testing.assert_array_equal(expert.obs, flipped.obs)
         assert expert.obs[-1] == 4  # the expert reached the goal
-    assert not set(out.info["episode_seeds"][4:]) & set(clean.info["episode_seeds"])
+    assert not set(out.aligned_episode_seeds()[4:]) & set(clean.aligned_episode_seeds())
 
 
 def test_custom_permutation() -> None:
@@ -56,7 +56,7 @@ def test_fixed_points_keep_actions_and_are_measured() -> None:
     spec = plugins.get_env("gridworld")
     out = ActionFlip({"permutation": (0, 1, 3, 2)}).apply(demos, spec, 1, seed=0, replace=True)
     np.testing.assert_array_equal(out.trajectories[0].acts, [0, 3, 0, 2])
-    assert out.info["corruptions"][0]["changed_fraction"] == [0.5]
+    assert out.corruptions[0].changed_fraction == (0.5,)
 
 
 def test_a_demonstration_made_only_of_fixed_points_is_refused() -> None:
@@ -82,7 +82,7 @@ def test_mountaincar_keeps_no_push_the_middle_action(tmp_path) -> None:
     for before, after, fraction in zip(
         clean.trajectories,
         out.trajectories,
-        out.info["corruptions"][0]["changed_fraction"],
+        out.corruptions[0].changed_fraction,
         strict=True,
     ):
         np.testing.assert_array_equal(after.obs, before.obs)

@@ -32,7 +32,7 @@ def test_corrupt_writes_the_dataset_with_its_labels(saved, tmp_path, grid, clean
         np.testing.assert_array_equal(a.obs, b.obs)
     meta = json.loads((out / "meta.json").read_text())
     assert meta["corrupted"] == [False] * 4 + [True] * 2
-    record = meta["info"]["corruptions"][0]
+    record = meta["corruptions"][0]
     assert record["options"] == {"permutation": [1, 2, 3, 0]} and record["indices"] == [4, 5]
 
 

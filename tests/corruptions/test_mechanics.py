@@ -23,16 +23,16 @@ def test_add_keeps_the_given_demonstrations_first(grid, clean) -> None:
     assert out.trajectories[:4] == clean.trajectories
     assert out.corrupted.tolist() == [False] * 4 + [True] * 2
     assert out.sources == ("expert",) * 4 + ("random",) * 2
-    assert out.info["episode_seeds"][:4] == clean.info["episode_seeds"]
+    assert out.aligned_episode_seeds()[:4] == clean.aligned_episode_seeds()
 
 
 def test_replace_picks_among_the_clean_demonstrations_only(grid, clean) -> None:
     once = ActionFlip().apply(clean, grid, 3, seed=0, replace=True)
     twice = RandomRollouts().apply(once, grid, 1, seed=0, replace=True)
     assert twice.corrupted.all()
-    assert [r["name"] for r in twice.info["corruptions"]] == ["action-flip", "random"]
-    assert twice.info["clean_seed"] == clean.seed
-    (new,) = twice.info["corruptions"][1]["indices"]
+    assert [r.name for r in twice.corruptions] == ["action-flip", "random"]
+    assert twice.clean_seed == clean.seed
+    (new,) = twice.corruptions[1].indices
     assert not once.corrupted[new] and twice.sources[new] == "random"
     with pytest.raises(
         ValueError,
@@ -46,11 +46,7 @@ def test_replace_picks_among_the_clean_demonstrations_only(grid, clean) -> None:
 
 def test_different_seeds_corrupt_different_demonstrations(grid, clean) -> None:
     picks = {
-        tuple(
-            ActionFlip()
-            .apply(clean, grid, 2, seed=s, replace=True)
-            .info["corruptions"][0]["indices"]
-        )
+        tuple(ActionFlip().apply(clean, grid, 2, seed=s, replace=True).corruptions[0].indices)
         for s in range(10)
     }
     assert len(picks) > 1
@@ -61,13 +57,13 @@ def test_relabeling_corruptions_of_one_seed_share_their_expert_states(grid, clea
     labeled = plugins.make_corruption("random-label").apply(clean, grid, 2, seed=9)
     for a, b in zip(flipped.trajectories[4:], labeled.trajectories[4:], strict=True):
         np.testing.assert_array_equal(a.obs, b.obs)
-    assert flipped.info["episode_seeds"] == labeled.info["episode_seeds"]
+    assert flipped.aligned_episode_seeds() == labeled.aligned_episode_seeds()
 
 
 def test_count_zero_copies_the_dataset_with_a_record(grid, clean) -> None:
     out = ActionFlip().apply(clean, grid, 0, seed=0)
     assert out.trajectories == clean.trajectories and not out.corrupted.any()
-    assert out.info["corruptions"][0]["indices"] == []
+    assert out.corruptions[0].indices == ()
 
 
 def test_refuses_demonstrations_of_another_environment(grid, clean) -> None:

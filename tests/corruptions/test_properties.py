@@ -42,16 +42,16 @@ def check_properties(name, spec, clean, count, seed, replace) -> None:
     # Exactly `count` corrupted, in the positions the record names.
     assert len(out) == len(clean) + (0 if replace else count)
     assert int(out.corrupted.sum()) == count
-    record = out.info["corruptions"][-1]
-    assert record["indices"] == np.flatnonzero(out.corrupted).tolist()
-    assert (record["name"], record["count"], record["replace"], record["seed"]) == (
+    record = out.corruptions[-1]
+    assert list(record.indices) == np.flatnonzero(out.corrupted).tolist()
+    assert (record.name, record.count, record.replace, record.seed) == (
         name,
         count,
         replace,
         seed,
     )
-    assert (out.env, out.seed, out.info["clean_seed"]) == (spec.name, seed, clean.seed)
-    assert len(out.info["episode_seeds"]) == len(out)
+    assert (out.env, out.seed, out.clean_seed) == (spec.name, seed, clean.seed)
+    assert len(out.aligned_episode_seeds()) == len(out)
     n_actions = spec.spaces[1].n
     for i, trajectory in enumerate(out.trajectories):
         # Actions stay inside the action space, with the dataset's dtype.
@@ -61,17 +61,17 @@ def check_properties(name, spec, clean, count, seed, replace) -> None:
             # A clean demonstration is the given one, unchanged, in its place.
             assert trajectory is clean.trajectories[i]
             assert out.sources[i] == "expert"
-            assert out.info["episode_seeds"][i] == clean.info["episode_seeds"][i]
+            assert out.aligned_episode_seeds()[i] == clean.aligned_episode_seeds()[i]
             continue
         assert out.sources[i] == name
         if replace:
             assert trajectory is not clean.trajectories[i]
     if not corruption.relabels:
-        assert record["changed_fraction"] is None
+        assert record.changed_fraction is None
         return
     # Labels match what changed: every corrupted demonstration has new actions on
     # the states of an expert demonstration.
-    for fraction, i in zip(record["changed_fraction"], record["indices"], strict=True):
+    for fraction, i in zip(record.changed_fraction, record.indices, strict=True):
         assert 0 < fraction <= 1
         if replace:
             source = clean.trajectories[i]

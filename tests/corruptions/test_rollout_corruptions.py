@@ -19,7 +19,7 @@ def test_trajectories_replay_from_their_recorded_seed(name, replace, grid, clean
     out = plugins.make_corruption(name).apply(clean, grid, 3, seed=11, replace=replace)
     for i in np.flatnonzero(out.corrupted):
         trajectory = out.trajectories[i]
-        replayed = replay(grid, trajectory.acts, out.info["episode_seeds"][i])
+        replayed = replay(grid, trajectory.acts, out.aligned_episode_seeds()[i])
         np.testing.assert_array_equal(replayed.obs, trajectory.obs)
         np.testing.assert_array_equal(replayed.rews, trajectory.rews)
         assert replayed.terminal == trajectory.terminal
@@ -31,7 +31,7 @@ def test_mountaincar_rollouts_replay_and_never_reach_the_flag(name, mountaincar)
     out = plugins.make_corruption(name).apply(clean, spec, 2, seed=0)
     for i in (2, 3):
         trajectory = out.trajectories[i]
-        replayed = replay(spec, trajectory.acts, out.info["episode_seeds"][i])
+        replayed = replay(spec, trajectory.acts, out.aligned_episode_seeds()[i])
         np.testing.assert_array_equal(replayed.obs, trajectory.obs)
         # Neither the random policy nor the reversed expert climbs the hill.
         assert len(trajectory.acts) == spec.horizon and not trajectory.terminal

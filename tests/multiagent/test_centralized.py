@@ -49,7 +49,7 @@ def test_centralized_expert_rollouts_are_the_teams_joint_episodes(spread) -> Non
         np.testing.assert_array_equal(rebuilt.actions, episode.actions)
         np.testing.assert_allclose(rebuilt.rewards.sum(), episode.team_return)
         assert marked == [0, 1, 2]
-    assert team.info["episode_seeds"][::3] == episode_seeds(4, 2)
+    assert team.aligned_episode_seeds()[::3] == episode_seeds(4, 2)
     assert len(generate(view, 1, seed=0).trajectories[0].acts) == spread.horizon
 
 

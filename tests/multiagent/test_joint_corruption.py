@@ -17,11 +17,11 @@ def test_corruptions_apply_to_whole_joint_demonstrations(spread, clean, name, re
     layout = TeamLayout.of(result)
     groups = layout.groups()
     assert len(groups) == (4 if replace else 6)
-    record = result.info["corruptions"][-1]
-    assert record["name"] == name and record["replace"] is replace and len(record["episodes"]) == 2
+    record = result.corruptions[-1]
+    assert record.name == name and record.replace is replace and len(record.episodes) == 2
     for e, group in enumerate(groups):
         labels = result.corrupted[group]
-        if e in record["episodes"]:
+        if e in record.episodes:
             assert labels.any()
             if not corruption.relabels:
                 assert labels.all()
@@ -30,9 +30,9 @@ def test_corruptions_apply_to_whole_joint_demonstrations(spread, clean, name, re
             # A joint episode the corruption did not choose is the given one, untouched.
             originals = [clean.trajectories[i] for i in TeamLayout.of(clean).groups()[e]]
             assert [result.trajectories[i] for i in group] == originals
-    assert record["indices"] == np.flatnonzero(result.corrupted).tolist()
-    assert [result.sources[i] for i in record["indices"]] == [name] * len(record["indices"])
-    assert len(result.info["episode_seeds"]) == len(result)
+    assert list(record.indices) == np.flatnonzero(result.corrupted).tolist()
+    assert [result.sources[i] for i in record.indices] == [name] * len(record.indices)
+    assert len(result.aligned_episode_seeds()) == len(result)
     joint_episodes(result)  # identities and lengths stay consistent
 
 
@@ -45,7 +45,7 @@ def test_relabeled_agents_are_labeled_exactly_when_their_own_actions_changed(
     result = spread.corrupt(corruption, clean, 4, seed=1, replace=replace)
     fresh = spread.generate(4, seed=0) if replace else None
     changed = []
-    for i in result.info["corruptions"][-1]["episodes"]:
+    for i in result.corruptions[-1].episodes:
         for k in range(3):
             made = result.trajectories[3 * i + k]
             if replace:
@@ -75,7 +75,7 @@ def test_random_joint_demonstrations_are_real_episodes(spread, clean) -> None:
     result = spread.corrupt(plugins.make_corruption("random"), clean, 1, seed=2)
     episode = joint_episodes(result)[-1]
     env = spread.make_parallel_env()
-    observations, _ = env.reset(seed=result.info["episode_seeds"][-1])
+    observations, _ = env.reset(seed=result.aligned_episode_seeds()[-1])
     for t in range(len(episode)):
         for k, agent in enumerate(spread.agents):
             np.testing.assert_array_equal(observations[agent], episode.observations[k, t])

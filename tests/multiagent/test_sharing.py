@@ -52,7 +52,7 @@ def test_joint_episodes_inverts_to_demonstrations() -> None:
         "episode": [0, 0, 0, 1, 1, 1],
         "agent": [0, 1, 2, 0, 1, 2],
     }
-    assert demos.info["episode_seeds"] == [10, 10, 10, 11, 11, 11]
+    assert demos.aligned_episode_seeds() == [10, 10, 10, 11, 11, 11]
     for original, rebuilt in zip(episodes, joint_episodes(demos), strict=True):
         np.testing.assert_array_equal(rebuilt.observations, original.observations)
         np.testing.assert_array_equal(rebuilt.actions, original.actions)
@@ -62,7 +62,7 @@ def test_joint_episodes_inverts_to_demonstrations() -> None:
 def test_generated_pairs_replay_in_the_parallel_environment(spread, clean) -> None:
     # Observation t and action t of every agent are aligned: replaying the recorded joint
     # actions from the recorded reset seed reproduces every observation.
-    seeds = clean.info["episode_seeds"]
+    seeds = clean.aligned_episode_seeds()
     for e, episode in enumerate(joint_episodes(clean)):
         env = spread.make_parallel_env()
         observations, _ = env.reset(seed=seeds[3 * e])

@@ -16,24 +16,24 @@ def test_traitor_labels_exactly_one_agent_per_corrupted_demonstration(
     spread, clean, replace
 ) -> None:
     result = plugins.make_corruption("traitor").apply(clean, spread, 3, seed=0, replace=replace)
-    record = result.info["corruptions"][-1]
+    record = result.corruptions[-1]
     groups = TeamLayout.of(result).groups()
-    assert len(groups) == (4 if replace else 7) and len(record["episodes"]) == 3
+    assert len(groups) == (4 if replace else 7) and len(record.episodes) == 3
     for e, group in enumerate(groups):
-        expected = 1 if e in record["episodes"] else 0
+        expected = 1 if e in record.episodes else 0
         assert result.corrupted[group].sum() == expected
-    assert record["indices"] == np.flatnonzero(result.corrupted).tolist()
-    for i in record["indices"]:
+    assert list(record.indices) == np.flatnonzero(result.corrupted).tolist()
+    for i in record.indices:
         assert result.sources[i] == "traitor"
     # The traitor's teammates are clean expert trajectories of the same (real) episode.
-    for e in record["episodes"]:
+    for e in record.episodes:
         assert [result.sources[i] for i in groups[e]].count("expert") == 2
 
 
 def test_only_the_traitor_plays_the_adversary(spread, clean) -> None:
     result = plugins.make_corruption("traitor", {"agent": 1}).apply(clean, spread, 6, seed=4)
     adversary, expert = spread.load_adversary(0), spread.load_expert(0)
-    episodes = result.info["corruptions"][-1]["episodes"]
+    episodes = result.corruptions[-1].episodes
     assert result.corrupted[[3 * e + 1 for e in episodes]].all()
 
     def agreement(policy, agent: int) -> float:
@@ -63,7 +63,7 @@ def test_random_traitor_plays_uniform_actions(spread, clean) -> None:
     )
     actions = np.concatenate([result.trajectories[3 * e + 2].acts for e in range(4, 8)])
     assert np.bincount(actions, minlength=5).min() > 5
-    assert result.info["corruptions"][-1]["options"] == {"policy": "random", "agent": 2}
+    assert result.corruptions[-1].options == {"policy": "random", "agent": 2}
 
 
 def test_traitor_is_deterministic(spread, clean) -> None:

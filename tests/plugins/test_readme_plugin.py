@@ -79,11 +79,11 @@ def test_the_example_environment_learner_and_corruption_work(my_plugin: Path, ca
     shifted = plugins.make_corruption("shift").apply(demos, spec, 2, seed=0)
     assert shifted.corrupted.tolist() == [False, False, False, True, True]
     assert shifted.sources[3:] == ("shift", "shift")
-    record = shifted.info["corruptions"][-1]
-    assert (record["name"], record["options"], record["changed_fraction"]) == (
+    record = shifted.corruptions[-1]
+    assert (record.name, record.options, record.changed_fraction) == (
         "shift",
         {"offset": 1},
-        [1.0, 1.0],
+        (1.0, 1.0),
     )
 
     learner = plugins.make_learner("majority", {"tie_break": "highest"})

@@ -115,11 +115,8 @@ def test_minari_dataset_by_id_and_by_path(tmp_path, monkeypatch) -> None:
     spec = demos_spec()
     by_id = demos.from_minari("mc-random-v0", spec)
     by_path = demos.from_minari(path, spec)
-    assert by_id.info == {
-        "imported_from": "minari",
-        "dataset_id": "mc-random-v0",
-        "episode_seeds": [11, 12],
-    }
+    assert by_id.info == {"imported_from": "minari", "dataset_id": "mc-random-v0"}
+    assert by_id.episode_seeds == (11, 12)
     assert len(by_path) == 2
     for t, seed in zip(by_id.trajectories, [11, 12], strict=True):
         assert (t.obs.shape, t.acts.shape, t.terminal) == ((41, 2), (40,), False)
@@ -128,7 +125,7 @@ def test_minari_dataset_by_id_and_by_path(tmp_path, monkeypatch) -> None:
         main(["demos", "mountaincar", "--from-minari", str(path), "--out", str(tmp_path / "d")])
         == 0
     )
-    assert demos.load(tmp_path / "d").info["episode_seeds"] == [11, 12]
+    assert demos.load(tmp_path / "d").aligned_episode_seeds() == [11, 12]
 
 
 def test_minari_dataset_of_another_env_is_rejected(tmp_path, monkeypatch) -> None:

@@ -30,7 +30,7 @@ def test_first_demonstrations_do_not_depend_on_how_many_are_drawn(mountaincar, m
 def test_every_demonstration_replays_from_its_seed_and_actions(name) -> None:
     spec = plugins.get_env(name)
     demos = generate(spec, 2, seed=4)
-    for t, seed in zip(demos.trajectories, demos.info["episode_seeds"], strict=True):
+    for t, seed in zip(demos.trajectories, demos.aligned_episode_seeds(), strict=True):
         again = replay(spec, t.acts, seed)
         np.testing.assert_array_equal(again.obs, t.obs)
         np.testing.assert_array_equal(again.rews, t.rews)
@@ -39,7 +39,7 @@ def test_every_demonstration_replays_from_its_seed_and_actions(name) -> None:
 
 def test_demo_conventions(mc_demos) -> None:
     assert mc_demos.info["policy"] == "expert" and mc_demos.info["deterministic"] is False
-    assert mc_demos.info["episode_seeds"] == episode_seeds(0, 3)
+    assert mc_demos.aligned_episode_seeds() == episode_seeds(0, 3)
     for t in mc_demos.trajectories:
         assert t.obs.dtype == np.float32 and t.rews.dtype == np.float64
         assert t.infos is None

@@ -20,7 +20,7 @@ By default K corrupted demonstrations are added to the given ones (made
 from fresh expert episodes where the corruption relabels expert states);
 --replace corrupts K of the given ones instead. The output's meta.json
 holds the labels ('corrupted', 'sources') and a record of the corruption
-under info.corruptions. `harness list` shows every corruption.
+under 'corruptions'. `harness list` shows every corruption.
 """
 
 
