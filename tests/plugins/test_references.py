@@ -131,3 +131,10 @@ def test_a_malformed_references_file_names_the_env_and_field(tmp_path, entry, me
     path.write_text(json.dumps({"my-env": entry}))
     with pytest.raises(ValueError, match=re.escape(f"{path}: the entry of 'my-env' {message}")):
         references.read(path)
+
+
+def test_list_marks_an_env_without_references(plugin_env: PluginEnv, capsys, monkeypatch) -> None:
+    monkeypatch.setenv("COLUMNS", "250")
+    assert main(["list"]) == 0
+    line = next(line for line in capsys.readouterr().out.splitlines() if plugin_env.name in line)
+    assert "CartPole cut at 20 steps. (no reference returns: scores are not normalized)" in line
