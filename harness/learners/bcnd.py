@@ -37,7 +37,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from harness.learner import FitResult, Learner, sample_actions
+from harness.learner import FitResult, Learner
 from harness.learners.policies import SoftmaxPolicy, Standardization
 from harness.learners.tanh_ensemble import TanhEnsemble, member_batches, torch_generator
 from harness.learners.transitions import (
@@ -45,6 +45,7 @@ from harness.learners.transitions import (
     encode_observations,
     require_supported_spaces,
 )
+from harness.policy import Policy
 from harness.task import Task
 
 if TYPE_CHECKING:
@@ -80,8 +81,8 @@ class BCNDOptions:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}.")
 
 
-class EnsemblePolicy:
-    """The mean of several softmax policies, following the SB3 ``predict`` convention.
+class EnsemblePolicy(Policy):
+    """The mean of several softmax policies (``predict`` from :class:`harness.policy.Policy`).
 
     Args:
         observation_space: Observation space the policy acts in.
@@ -93,27 +94,13 @@ class EnsemblePolicy:
     def __init__(
         self, observation_space: gym.Space, members: Sequence[SoftmaxPolicy], seed: int
     ) -> None:
+        super().__init__(seed=seed, observation_shape=observation_space.shape)
         self.observation_space = observation_space
         self.members = list(members)
-        self._rng = np.random.default_rng(seed)
 
     def action_probabilities(self, observations: np.ndarray) -> np.ndarray:
         """Return the members' mean ``pi(a | s)`` for raw observations, shape ``(N, |A|)``."""
         return np.mean([m.action_probabilities(observations) for m in self.members], axis=0)
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: tuple[np.ndarray, ...] | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = False,
-    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """Return greedy or sampled actions for one observation or a batch of them."""
-        obs = np.asarray(observation)
-        single = obs.shape == self.observation_space.shape
-        probs = self.action_probabilities(obs.reshape((-1, *self.observation_space.shape)))
-        actions = probs.argmax(axis=1) if deterministic else sample_actions(probs, self._rng)
-        return (actions[0] if single else actions), state
 
 
 class BCND(Learner):
