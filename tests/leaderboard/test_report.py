@@ -68,7 +68,7 @@ def test_readme_states_commands_normalization_budgets_and_versions(suite_rows) -
 
 def test_readme_names_a_shipped_suite_by_name(suite_rows) -> None:
     rows = [{**row, "suite": "quick"} for row in suite_rows]
-    readme = report.render(rows)["README.md"].decode()
+    readme = report.render(rows, reference_learner="rment")["README.md"].decode()
     assert "`harness bench --suite quick` runs the suite" in readme
 
 
