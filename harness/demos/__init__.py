@@ -4,6 +4,8 @@
   expert demonstrations, :func:`replay` a trajectory from its reset seed.
 - :mod:`harness.demos.files`: atomic :func:`save`, and :func:`load` that
   validates and raises :class:`DatasetError` naming the file, trajectory and field.
+- :mod:`harness.demos.arrow`: reading imitation's trajectory directories as
+  data only (no pickle, no jsonpickle).
 - :mod:`harness.demos.importers`: :func:`from_imitation` and :func:`from_minari`.
 
 Trajectories are imitation ``TrajectoryWithRew`` objects: observations
@@ -18,11 +20,12 @@ from harness.demos.files import (
     META_FILE,
     TRAJECTORIES_DIR,
     DatasetError,
+    DestinationError,
     load,
     save,
     validate,
 )
-from harness.demos.importers import from_imitation, from_minari
+from harness.demos.importers import UnsafeImportWarning, from_imitation, from_minari
 from harness.demos.sampling import episode_seeds, generate, policy_seed, replay, rollouts
 
 __all__ = [
@@ -31,6 +34,8 @@ __all__ = [
     "META_FILE",
     "TRAJECTORIES_DIR",
     "DatasetError",
+    "DestinationError",
+    "UnsafeImportWarning",
     "episode_seeds",
     "from_imitation",
     "from_minari",

@@ -16,6 +16,7 @@ demonstrations give byte-identical files.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import hashlib
 import json
 import os
@@ -31,6 +32,8 @@ import numpy as np
 
 import harness
 from harness.dataset import Demonstrations
+from harness.demos.arrow import NUMERIC_KINDS, is_plain_file_name, read_json, read_trajectories
+from harness.demos.errors import DatasetError
 
 if TYPE_CHECKING:
     from imitation.data.types import TrajectoryWithRew
@@ -42,35 +45,6 @@ FORMAT = "robust-il-harness/demonstrations"
 FORMAT_VERSION = 1
 META_FILE = "meta.json"
 TRAJECTORIES_DIR = "trajectories"
-
-
-class DatasetError(ValueError):
-    """A demonstration dataset on disk is missing, malformed or does not fit its task.
-
-    Attributes:
-        path: The offending file or directory.
-        trajectory: Index of the offending trajectory, if one is to blame.
-        field: The offending field (``"obs"``, ``"acts"``, ``"corrupted"``...), if any.
-
-    """
-
-    def __init__(
-        self,
-        path: Path | str,
-        problem: str,
-        *,
-        trajectory: int | None = None,
-        field: str | None = None,
-    ) -> None:
-        self.path = Path(path)
-        self.trajectory = trajectory
-        self.field = field
-        where = [str(self.path)]
-        if trajectory is not None:
-            where.append(f"trajectory {trajectory}")
-        if field is not None:
-            where.append(f"field '{field}'")
-        super().__init__(f"{': '.join(where)}: {problem}")
 
 
 @contextlib.contextmanager
@@ -87,13 +61,15 @@ def _quiet_datasets() -> Iterator[None]:
             datasets.enable_progress_bars()
 
 
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
 def _digests(root: Path) -> dict[str, str]:
     """SHA-256 of every file under ``root/trajectories``, keyed by relative POSIX path."""
     base = root / TRAJECTORIES_DIR
     files = sorted(p for p in base.rglob("*") if p.is_file())
-    return {
-        p.relative_to(root).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest() for p in files
-    }
+    return {p.relative_to(root).as_posix(): _digest(p) for p in files}
 
 
 def _json_default(value: Any) -> Any:
@@ -103,11 +79,60 @@ def _json_default(value: Any) -> Any:
     raise TypeError(f"{type(value).__name__} is not JSON-serializable")
 
 
+def _plain(value: Any) -> Any:
+    """``value`` as plain JSON data (NumPy values become numbers and lists)."""
+    return json.loads(json.dumps(value, default=_json_default))
+
+
+def _with_plain_infos(trajectories: Sequence[TrajectoryWithRew]) -> list[TrajectoryWithRew]:
+    # imitation stores each step's info with jsonpickle, which writes NumPy values as
+    # `py/` tags that :func:`load` refuses; plain JSON data is stored as plain JSON.
+    return [
+        t if t.infos is None else dataclasses.replace(t, infos=np.array(_plain(list(t.infos))))
+        for t in trajectories
+    ]
+
+
+class DestinationError(FileExistsError):
+    """The path to write a dataset to holds something that is not a dataset to replace."""
+
+
+def _check_destination(path: Path, overwrite: bool) -> None:
+    """Refuse to write over anything but a harness dataset directory or an empty directory."""
+    if not path.exists() and not path.is_symlink():
+        return
+    if path.is_symlink() or not path.is_dir():
+        raise DestinationError(
+            f"{path} exists and is not a directory; a dataset is only written to a new path, "
+            "or with --force over a dataset directory."
+        )
+    if not overwrite:
+        raise FileExistsError(f"{path} already exists; refusing to overwrite it.")
+    entries = sorted(p.name for p in path.iterdir())
+    if not entries:
+        return
+    foreign = [name for name in entries if name not in (META_FILE, TRAJECTORIES_DIR)]
+    meta = path / META_FILE
+    is_dataset = False
+    if meta.is_file() and not meta.is_symlink() and (path / TRAJECTORIES_DIR).is_dir():
+        with contextlib.suppress(OSError, ValueError):
+            is_dataset = json.loads(meta.read_text()).get("format") == FORMAT
+    if foreign or not is_dataset:
+        what = f"holds {', '.join(foreign)}" if foreign else "is not a harness dataset"
+        raise DestinationError(
+            f"{path} {what}; --force replaces only a harness dataset directory (meta.json and "
+            "trajectories/, nothing else) or an empty directory. Choose another --out."
+        )
+
+
 def save(demos: Demonstrations, path: Path | str, *, overwrite: bool = False) -> Path:
     """Write ``demos`` to the dataset directory ``path``, atomically.
 
     The trajectories are checked first (:func:`validate` without a task), so
-    malformed data never reaches the disk.
+    malformed data never reaches the disk. ``path`` must not exist, or, with
+    ``overwrite``, be an empty directory or a harness dataset directory
+    holding nothing but its ``meta.json`` and ``trajectories/``: nothing
+    else is ever replaced or deleted.
 
     Args:
         demos: The demonstrations.
@@ -119,17 +144,19 @@ def save(demos: Demonstrations, path: Path | str, *, overwrite: bool = False) ->
 
     Raises:
         FileExistsError: ``path`` exists and ``overwrite`` is false.
+        DestinationError: ``path`` is a file, or a directory that is neither
+            empty nor a harness dataset (whatever ``overwrite`` says).
         DatasetError: The demonstrations are malformed.
+        OSError: ``path`` cannot be written (a read-only folder, say).
 
     """
     from imitation.data import serialize
 
     path = Path(path)
-    if path.exists() and not overwrite:
-        raise FileExistsError(f"{path} already exists; refusing to overwrite it.")
+    _check_destination(path, overwrite)
     validate(demos.trajectories, path / TRAJECTORIES_DIR)
     try:
-        info = json.loads(json.dumps(dict(demos.info), default=_json_default))
+        info = _plain(dict(demos.info))
     except TypeError as exc:
         raise DatasetError(
             path / META_FILE, f"is not JSON-serializable: {exc}", field="info"
@@ -137,12 +164,13 @@ def save(demos: Demonstrations, path: Path | str, *, overwrite: bool = False) ->
     path.parent.mkdir(parents=True, exist_ok=True)
     # A sibling on the same file system, so the final rename is atomic.
     tmp = path.parent / f".{path.name}.partial-{uuid.uuid4().hex[:12]}"
+    old = path.parent / f".{path.name}.replaced-{uuid.uuid4().hex[:12]}"
     try:
         tmp.mkdir()
         with _quiet_datasets(), warnings.catch_warnings():
             # imitation encodes every step's info with jsonpickle, which warns each time.
             warnings.filterwarnings("ignore", "keys will default", DeprecationWarning)
-            serialize.save(tmp / TRAJECTORIES_DIR, demos.trajectories)
+            serialize.save(tmp / TRAJECTORIES_DIR, _with_plain_infos(demos.trajectories))
         first = demos.trajectories[0]
         meta = {
             "format": FORMAT,
@@ -159,10 +187,14 @@ def save(demos: Demonstrations, path: Path | str, *, overwrite: bool = False) ->
             "files": _digests(tmp),
         }
         (tmp / META_FILE).write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
+        _check_destination(path, overwrite)  # again: the slow write gave others time
         if path.exists():
-            old = path.parent / f".{path.name}.replaced-{uuid.uuid4().hex[:12]}"
             os.rename(path, old)
-            os.rename(tmp, path)
+            try:
+                os.rename(tmp, path)
+            except BaseException:
+                os.rename(old, path)
+                raise
             shutil.rmtree(old)
         else:
             os.rename(tmp, path)
@@ -172,35 +204,72 @@ def save(demos: Demonstrations, path: Path | str, *, overwrite: bool = False) ->
     return path
 
 
-_REQUIRED_META = (
-    "format",
-    "format_version",
-    "env",
-    "seed",
-    "n_trajectories",
-    "corrupted",
-    "sources",
-    "info",
-    "dtypes",
-    "files",
-)
+_HEX = frozenset("0123456789abcdef")
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _numeric_dtype(value: Any) -> bool:
+    try:
+        return isinstance(value, str) and np.dtype(value).kind in NUMERIC_KINDS
+    except TypeError:
+        return False
+
+
+#: Every field of ``meta.json`` the reader uses: what it must be, and a test of it.
+_META_FIELDS: dict[str, tuple[str, Any]] = {
+    "format": ("a string", lambda v: isinstance(v, str)),
+    "format_version": ("an integer", _is_int),
+    "env": ("a non-empty string", lambda v: isinstance(v, str) and v != ""),
+    "seed": ("an integer or null", lambda v: v is None or _is_int(v)),
+    "n_trajectories": ("a positive integer", lambda v: _is_int(v) and v > 0),
+    "corrupted": (
+        "a list of true/false",
+        lambda v: isinstance(v, list) and all(isinstance(c, bool) for c in v),
+    ),
+    "sources": (
+        "a list of non-empty strings",
+        lambda v: isinstance(v, list) and all(isinstance(c, str) and c for c in v),
+    ),
+    "info": ("a JSON object", lambda v: isinstance(v, dict)),
+    "dtypes": (
+        "an object with numeric NumPy dtypes 'obs' and 'acts' (like '<f4')",
+        lambda v: isinstance(v, dict) and all(_numeric_dtype(v.get(k)) for k in ("obs", "acts")),
+    ),
+    "files": (
+        "an object of SHA-256 hex digests by file path",
+        lambda v: isinstance(v, dict)
+        and all(isinstance(d, str) and len(d) == 64 and set(d) <= _HEX for d in v.values()),
+    ),
+}
+#: Fields that may be absent (older or hand-written datasets); checked when present.
+_OPTIONAL_META: dict[str, tuple[str, Any]] = {
+    "harness_version": ("a string", lambda v: isinstance(v, str)),
+    "n_transitions": ("a positive integer", lambda v: _is_int(v) and v > 0),
+}
+
+
+def _describe(value: Any) -> str:
+    text = json.dumps(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _read_meta(path: Path) -> dict[str, Any]:
     meta_path = path / META_FILE
-    if not path.is_dir():
+    if path.is_symlink() or not path.is_dir():
         raise DatasetError(path, "no such dataset directory.")
-    if not meta_path.is_file():
+    if not meta_path.exists():
         raise DatasetError(
             meta_path,
             "missing: not a harness dataset directory (import an imitation dataset "
             "with `harness demos ENV --from-imitation DIR --out NEW`).",
         )
-    try:
-        meta = json.loads(meta_path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise DatasetError(meta_path, f"is not valid JSON ({exc}).") from exc
-    for key in _REQUIRED_META:
+    meta = read_json(meta_path)
+    if not isinstance(meta, dict):
+        raise DatasetError(meta_path, f"holds {_describe(meta)}, not a JSON object.")
+    for key, (kind, test) in _META_FIELDS.items():
         if key not in meta:
             raise DatasetError(meta_path, "missing.", field=key)
     if meta["format"] != FORMAT or meta["format_version"] != FORMAT_VERSION:
@@ -210,93 +279,54 @@ def _read_meta(path: Path) -> dict[str, Any]:
             f"reads {FORMAT!r} version {FORMAT_VERSION}.",
             field="format",
         )
+    for key, (kind, test) in {**_META_FIELDS, **_OPTIONAL_META}.items():
+        if key in meta and not test(meta[key]):
+            raise DatasetError(meta_path, f"must be {kind}, got {_describe(meta[key])}.", field=key)
     return meta
 
 
 def _check_files(path: Path, meta: dict[str, Any]) -> None:
-    for relative, digest in sorted(meta["files"].items()):
-        file = path / relative
-        if not file.is_file():
-            raise DatasetError(file, "missing (listed in meta.json).")
-        if hashlib.sha256(file.read_bytes()).hexdigest() != digest:
+    """Check that ``meta.json`` vouches for exactly the files under ``trajectories/``."""
+    meta_path = path / META_FILE
+    listed: dict[str, str] = meta["files"]
+    if not listed:
+        raise DatasetError(
+            meta_path,
+            "lists no checksums, so nothing shows that the trajectory files are the ones "
+            "that were written. Read it anyway only if you trust it (--no-checksums, "
+            "or load(..., verify=False)).",
+            field="files",
+        )
+    base = path / TRAJECTORIES_DIR
+    if base.is_symlink() or not base.is_dir():
+        raise DatasetError(base, "missing or not a directory.")
+    present = {}
+    for entry in sorted(base.iterdir()):
+        if entry.is_symlink() or not entry.is_file():
+            raise DatasetError(entry, "is not a regular file; a dataset holds only files.")
+        present[f"{TRAJECTORIES_DIR}/{entry.name}"] = entry
+    for relative in sorted(listed):
+        head, _, name = relative.partition("/")
+        if head != TRAJECTORIES_DIR or not is_plain_file_name(name):
             raise DatasetError(
-                file,
+                meta_path,
+                f"lists {relative!r}, which is not a file of {TRAJECTORIES_DIR}/.",
+                field="files",
+            )
+        if relative not in present:
+            raise DatasetError(path / relative, "missing (listed in meta.json).")
+    unlisted = sorted(set(present) - set(listed))
+    if unlisted:
+        raise DatasetError(
+            present[unlisted[0]], "has no checksum in meta.json; it was not written with it."
+        )
+    for relative, digest in sorted(listed.items()):
+        if _digest(present[relative]) != digest:
+            raise DatasetError(
+                present[relative],
                 "SHA-256 differs from meta.json: the file is truncated or was changed after "
                 "it was written.",
             )
-
-
-#: Start of imitation's ``Trajectory`` validation messages, and the field each blames.
-_IMITATION_ERRORS = {
-    "Degenerate trajectory": "acts",
-    "expected one more observations than actions": "obs",
-    "infos when present": "infos",
-    "rewards must be 1D": "rews",
-    "rewards dtype": "rews",
-}
-
-
-def _blamed_field(exc: Exception) -> str | None:
-    message = str(exc)
-    return next((f for start, f in _IMITATION_ERRORS.items() if message.startswith(start)), None)
-
-
-def read_trajectories(where: Path, dtypes: dict[str, str] | None = None) -> list[TrajectoryWithRew]:
-    """Read an imitation trajectory file or directory into plain ``TrajectoryWithRew`` objects."""
-    import datasets
-    import jsonpickle
-    from imitation.data import serialize
-    from imitation.data.types import TrajectoryWithRew
-
-    try:
-        with _quiet_datasets():
-            raw = serialize.load(where)
-            # The infos column, still encoded: most datasets hold only "{}".
-            encoded = datasets.load_from_disk(str(where))["infos"] if where.is_dir() else None
-    except Exception as exc:  # datasets/pyarrow/numpy raise many types for unreadable data
-        raise DatasetError(where, f"cannot be read as imitation trajectories ({exc}).") from exc
-    trajectories = []
-    for i in range(len(raw)):
-        try:
-            t = raw[i]
-        except Exception as exc:
-            raise DatasetError(
-                where, f"cannot be read ({exc}).", trajectory=i, field=_blamed_field(exc)
-            ) from exc
-        if not isinstance(t, TrajectoryWithRew):
-            raise DatasetError(
-                where,
-                "has no rewards; the harness needs TrajectoryWithRew.",
-                trajectory=i,
-                field="rews",
-            )
-        if encoded is not None:
-            # Saving turns `infos=None` into one "{}" per step; turn it back.
-            steps = encoded[i]
-            infos = (
-                None
-                if all(s == "{}" for s in steps)
-                else np.array([jsonpickle.decode(s) for s in steps])
-            )
-        else:
-            infos = t.infos
-        obs, acts = np.asarray(t.obs), np.asarray(t.acts)
-        if dtypes is not None:
-            # Arrow lists come back as float64/int64; restore the dtypes that were saved.
-            obs, acts = obs.astype(dtypes["obs"]), acts.astype(dtypes["acts"])
-        try:
-            trajectories.append(
-                TrajectoryWithRew(
-                    obs=obs,
-                    acts=acts,
-                    infos=infos,
-                    terminal=bool(t.terminal),
-                    rews=np.asarray(t.rews, dtype=np.float64),
-                )
-            )
-        except ValueError as exc:
-            raise DatasetError(where, str(exc), trajectory=i, field=_blamed_field(exc)) from exc
-    return trajectories
 
 
 def _first_bad_step(values: np.ndarray) -> int | None:
@@ -405,14 +435,22 @@ def _registered_spec(env: str) -> EnvSpec | None:
     return plugins.get_env(env) if env in plugins.envs.names() else None
 
 
-def load(path: Path | str, spec: EnvSpec | None = None) -> Demonstrations:
-    """Read and validate the dataset directory ``path``.
+def load(path: Path | str, spec: EnvSpec | None = None, *, verify: bool = True) -> Demonstrations:
+    """Read and validate the dataset directory ``path``; nothing in it is ever executed.
+
+    Every field of ``meta.json`` is type-checked, and the files are read as
+    data only (see :mod:`harness.demos.arrow`). The checksums are mandatory:
+    ``meta.json`` must list the SHA-256 of every file under ``trajectories/``
+    (``state.json`` and ``dataset_info.json`` included) and nothing else.
 
     Args:
         path: A directory written by :func:`save`.
         spec: The environment the data must fit; by default the registered
             environment named in ``meta.json`` (if it is installed; otherwise
             only the checks that need no environment run).
+        verify: Check the checksums. ``False`` reads a dataset whose
+            ``meta.json`` lists none, or whose files were edited on purpose
+            (still as data only, and still validated).
 
     Raises:
         DatasetError: Anything is missing, truncated, malformed or does not
@@ -423,7 +461,8 @@ def load(path: Path | str, spec: EnvSpec | None = None) -> Demonstrations:
     path = Path(path)
     meta = _read_meta(path)
     meta_path = path / META_FILE
-    _check_files(path, meta)
+    if verify:
+        _check_files(path, meta)
     if spec is not None and spec.name != meta["env"]:
         raise DatasetError(
             meta_path, f"holds demonstrations of '{meta['env']}', not '{spec.name}'.", field="env"
@@ -443,6 +482,13 @@ def load(path: Path | str, spec: EnvSpec | None = None) -> Demonstrations:
             meta_path,
             f"says {meta['n_trajectories']}, but {where} holds {len(trajectories)} trajectories.",
             field="n_trajectories",
+        )
+    n_transitions = sum(len(t.acts) for t in trajectories)
+    if meta.get("n_transitions", n_transitions) != n_transitions:
+        raise DatasetError(
+            meta_path,
+            f"says {meta['n_transitions']}, but {where} holds {n_transitions} transitions.",
+            field="n_transitions",
         )
     validate(trajectories, where, spec if spec is not None else _registered_spec(meta["env"]))
     return Demonstrations(

@@ -2,32 +2,119 @@
 
 from __future__ import annotations
 
+import dataclasses
+import warnings
+import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from harness.dataset import Demonstrations
-from harness.demos.files import DatasetError, read_trajectories, validate
+from harness.demos.arrow import read_trajectories
+from harness.demos.errors import DatasetError
+from harness.demos.files import validate
 
 if TYPE_CHECKING:
+    from imitation.data.types import TrajectoryWithRew
+
     from harness.envs.spec import EnvSpec
 
 
-def from_imitation(path: Path | str, spec: EnvSpec) -> Demonstrations:
-    """Import demonstrations that imitation's ``serialize.save`` wrote (any of its formats).
+def _from_npz(path: Path) -> list[TrajectoryWithRew]:
+    """Read imitation's old ``.npz`` format with ``allow_pickle=False`` (its infos are dropped)."""
+    from imitation.data.types import TrajectoryWithRew
 
-    The trajectories are validated against ``spec`` and taken as clean expert
-    data; ``info`` records where they came from.
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if "rews" not in data.files:
+                raise DatasetError(
+                    path, "has no rewards; the harness needs TrajectoryWithRew.", field="rews"
+                )
+            arrays = {k: data[k] for k in ("obs", "acts", "terminal", "rews", "indices")}
+    except DatasetError:
+        raise
+    except Exception as exc:  # zipfile, KeyError, ValueError (object arrays need pickle)...
+        raise DatasetError(
+            path, f"cannot be read as imitation's .npz format without unpickling ({exc})."
+        ) from exc
+    indices, n = arrays["indices"], len(arrays["indices"])
+    try:
+        obs = np.split(arrays["obs"], indices + np.arange(n) + 1)
+        acts = np.split(arrays["acts"], indices)
+        rews = np.split(arrays["rews"], indices)
+        return [
+            TrajectoryWithRew(obs=o, acts=a, infos=None, terminal=bool(t), rews=r.astype(float))
+            for o, a, t, r in zip(obs, acts, arrays["terminal"], rews, strict=True)
+        ]
+    except (ValueError, TypeError, IndexError) as exc:
+        raise DatasetError(path, f"holds inconsistent arrays ({exc}).") from exc
+
+
+def _from_pickle(path: Path) -> list[TrajectoryWithRew]:
+    """Unpickle an old imitation file with imitation's own loader: it runs the file's code."""
+    from imitation.data import serialize
+    from imitation.data.types import TrajectoryWithRew
+
+    warnings.warn(
+        f"Unpickling {path}: a pickle can run any code on this machine. Only do this for a "
+        "file you made or trust.",
+        UnsafeImportWarning,
+        stacklevel=3,
+    )
+    try:
+        loaded = list(serialize.load(path))
+    except Exception as exc:  # whatever the pickle raises
+        raise DatasetError(path, f"cannot be unpickled as imitation trajectories ({exc}).") from exc
+    for i, t in enumerate(loaded):
+        if not isinstance(t, TrajectoryWithRew):
+            raise DatasetError(
+                path, "has no rewards; the harness needs TrajectoryWithRew.", trajectory=i,
+                field="rews",
+            )
+    return [dataclasses.replace(t, infos=None) for t in loaded]
+
+
+class UnsafeImportWarning(UserWarning):
+    """An import that may run code from the imported file (``allow_pickle=True``)."""
+
+
+def from_imitation(path: Path | str, spec: EnvSpec, *, allow_pickle: bool = False) -> Demonstrations:
+    """Import demonstrations that imitation's ``serialize.save`` wrote.
+
+    A directory (imitation's current format) and an ``.npz`` file (an old one)
+    are read as data only. Any other file is taken for imitation's oldest
+    format, a pickle, and refused unless ``allow_pickle``: unpickling runs
+    code from the file. The trajectories are validated against ``spec`` and
+    taken as clean expert data; ``info`` records where they came from.
+
+    Args:
+        path: The directory or file.
+        spec: The environment the data must fit.
+        allow_pickle: Unpickle a file that is not a directory or ``.npz``
+            (with an :class:`UnsafeImportWarning`). Only for files you trust.
 
     Raises:
-        DatasetError: The data cannot be read, lacks rewards or does not fit ``spec``.
+        DatasetError: The data cannot be read, is a pickle and ``allow_pickle``
+            is false, lacks rewards or does not fit ``spec``.
 
     """
     path = Path(path)
     if not path.exists():
         raise DatasetError(path, "does not exist.")
-    trajectories = read_trajectories(path)
+    if path.is_dir():
+        trajectories = read_trajectories(path)
+    elif zipfile.is_zipfile(path):
+        trajectories = _from_npz(path)
+    elif allow_pickle:
+        trajectories = _from_pickle(path)
+    else:
+        raise DatasetError(
+            path,
+            "is neither an imitation trajectory directory nor an .npz file. If it is an old "
+            "imitation pickle you trust, pass --allow-pickle (unpickling runs code from the "
+            "file); better, convert it once into a directory with imitation's serialize.save.",
+        )
     validate(trajectories, path, spec)
     info = {"imported_from": "imitation", "path": str(path)}
     n = len(trajectories)

@@ -108,7 +108,7 @@ def test_save_refuses_to_overwrite_unless_asked(tmp_path, mc_demos) -> None:
 def test_cli_refuses_existing_out_without_force(tmp_path, capsys) -> None:
     out = tmp_path / "d"
     out.mkdir()
-    assert main(["demos", "gridworld", "--n", "2", "--out", str(out)]) == 1
+    assert main(["demos", "gridworld", "--n", "2", "--out", str(out)]) == 2
     assert "Pass --force to replace it." in capsys.readouterr().err
     assert main(["demos", "gridworld", "--n", "2", "--out", str(out), "--force"]) == 0
     assert len(demos.load(out)) == 2
@@ -143,7 +143,7 @@ def test_truncated_file_with_matching_digest_cannot_be_read(tmp_path, mc_demos) 
     arrow = path / "trajectories" / "data-00000-of-00001.arrow"
     arrow.write_bytes(arrow.read_bytes()[:500])
     _rewrite_digests(path)
-    prefix = f"{path / 'trajectories'}: cannot be read as imitation trajectories ("
+    prefix = f"{arrow}: cannot be read as an Arrow stream ("
     with pytest.raises(DatasetError, match=re.escape(prefix)):
         demos.load(path)
 
@@ -252,8 +252,8 @@ def test_empty_trajectory_written_by_another_tool(tmp_path, mc_demos) -> None:
     (path / "trajectories.new").rename(path / "trajectories")
     _rewrite_digests(path)
     message = (
-        f"{path / 'trajectories'}: trajectory 1: field 'acts': cannot be read "
-        "(Degenerate trajectory: must have at least one action.)."
+        f"{path / 'trajectories'}: trajectory 1: field 'acts': "
+        "Degenerate trajectory: must have at least one action."
     )
     with pytest.raises(DatasetError, match=re.escape(message)):
         demos.load(path)

@@ -59,10 +59,10 @@ def test_imitation_data_of_another_env_is_rejected(tmp_path, mc_demos, capsys) -
                 str(tmp_path / "d"),
             ]
         )
-        == 1
+        == 2
     )
     message = (
-        f"error: {tmp_path / 'imitation'}: trajectory 0: field 'obs': per-step shape (2,) does "
+        f"harness demos: error: {tmp_path / 'imitation'}: trajectory 0: field 'obs': per-step shape (2,) does "
         "not match cartpole's observation space"
     )
     assert capsys.readouterr().err.startswith(message)

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from harness.cli.arguments import MAX_DEMONSTRATIONS, integer
 from harness.options import parse_assignments
 
 HELP = "Corrupt some demonstrations of a dataset and write the result with its ground-truth labels."
@@ -33,7 +34,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--corruption", required=True, metavar="NAME", help="registry name of the corruption"
     )
     parser.add_argument(
-        "--count", required=True, type=int, metavar="K", help="corrupted demonstrations to make"
+        "--count",
+        required=True,
+        type=integer(1, MAX_DEMONSTRATIONS),
+        metavar="K",
+        help=f"corrupted demonstrations to make (1 to {MAX_DEMONSTRATIONS:,})",
     )
     parser.add_argument(
         "--replace", action="store_true", help="corrupt K of the given demonstrations, not add K"
@@ -54,25 +59,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help="refuse DEMOS unless it is of this environment (default: the one it records)",
     )
-    parser.add_argument("--force", action="store_true", help="replace an existing DIR")
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing DIR that is a harness dataset directory (or empty)",
+    )
+    parser.add_argument(
+        "--no-checksums",
+        action="store_true",
+        help="read DEMOS even if its meta.json lists no checksums or they do not match "
+        "(still as data only)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    """Corrupt the dataset and write it; exit 2 on a bad argument or dataset."""
+    """Corrupt the dataset and write it (errors go to :func:`harness.cli.main`)."""
     from harness import plugins
     from harness.demos import load, save
-    from harness.registry import RegistryError
 
-    try:
-        corruption = plugins.make_corruption(args.corruption, parse_assignments(args.opt))
-        demos = load(args.demos, plugins.get_env(args.env) if args.env else None)
-        spec = plugins.get_env(demos.env)
-        out = corruption.apply(demos, spec, args.count, seed=args.seed, replace=args.replace)
-        save(out, args.out, overwrite=args.force)
-    except (RegistryError, ValueError, FileExistsError) as exc:
-        # DatasetError and OptionError are ValueErrors; their messages name the file or key.
-        print(f"harness corrupt: error: {exc}", file=sys.stderr)
-        return 2
+    corruption = plugins.make_corruption(args.corruption, parse_assignments(args.opt))
+    demos = load(
+        args.demos, plugins.get_env(args.env) if args.env else None, verify=not args.no_checksums
+    )
+    spec = plugins.get_env(demos.env)
+    out = corruption.apply(demos, spec, args.count, seed=args.seed, replace=args.replace)
+    save(out, args.out, overwrite=args.force)
     how = "replaced" if args.replace else "added"
     print(
         f"Wrote {len(out)} demonstrations of '{out.env}' to {args.out}: {args.count} {how} "
