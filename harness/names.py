@@ -13,9 +13,7 @@ from __future__ import annotations
 import re
 
 #: The rule, worded for error messages.
-NAME_RULE = (
-    "letters, digits, '.', '_' and '-', starting with a letter or digit, without '..'"
-)
+NAME_RULE = "letters, digits, '.', '_' and '-', starting with a letter or digit, without '..'"
 _PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 #: Longest name: far below every file system's limit on one path component.
 MAX_LENGTH = 128

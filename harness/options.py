@@ -4,7 +4,8 @@ A plugin declares its hyperparameters as a frozen dataclass (one documented
 field each, CleanRL style). Users set them from the command line or a sweep
 file as ``KEY=VALUE`` strings; :func:`build_options` turns those into the
 dataclass, converting each value to the field's type and rejecting unknown
-keys with a suggestion.
+keys with a suggestion, non-finite numbers (``nan``, ``inf``), booleans given
+for numbers, and text for fields that hold objects (a feature map).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import json
+import math
 import types
 import typing
 from collections.abc import Mapping
@@ -35,9 +37,25 @@ def parse_assignments(pairs: list[str] | tuple[str, ...]) -> dict[str, str]:
     return result
 
 
+def _type_name(annotation: Any) -> str:
+    return getattr(annotation, "__name__", str(annotation))
+
+
+def _checked(owner: str, name: str, annotation: Any, value: Any) -> Any:
+    """Check a value given as data (a TOML number or list), not as a string."""
+    if annotation in (int, float) and isinstance(value, bool):
+        raise OptionError(f"{owner} option '{name}' expects {annotation.__name__}, got {value}.")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise OptionError(f"{owner} option '{name}' must be a finite number, got {value}.")
+    if isinstance(value, list | tuple):
+        for item in value:
+            _checked(owner, name, None, item)
+    return value
+
+
 def _convert(owner: str, name: str, annotation: Any, value: Any) -> Any:
     if not isinstance(value, str):
-        return value
+        return _checked(owner, name, annotation, value)
     origin = typing.get_origin(annotation)
     args = typing.get_args(annotation)
     if origin in (typing.Union, types.UnionType):
@@ -56,6 +74,18 @@ def _convert(owner: str, name: str, annotation: Any, value: Any) -> Any:
         if value in args:
             return value
         raise OptionError(f"{owner} option '{name}' must be one of {list(args)}, got '{value}'.")
+    settable = annotation in (bool, int, float, str, tuple, list, dict) or origin in (
+        tuple,
+        list,
+        dict,
+    )
+    if not settable:
+        # An object option (a feature map, say) has no text form: json.loads("1")
+        # would hand the plugin a number where it expects the object.
+        raise OptionError(
+            f"{owner} option '{name}' takes a {_type_name(annotation)} object, which can be "
+            f"set from Python only, not from the command line or a suite file; got '{value}'."
+        )
     try:
         if annotation is bool:
             lowered = value.lower()
@@ -65,16 +95,21 @@ def _convert(owner: str, name: str, annotation: Any, value: Any) -> Any:
                 return False
             raise ValueError(value)
         if annotation in (int, float, str):
-            return annotation(value)
-        if origin in (tuple, list) or annotation in (tuple, list):
+            converted = annotation(value)
+        elif origin in (tuple, list) or annotation in (tuple, list):
             parsed = json.loads(value)
-            return tuple(parsed) if (origin or annotation) is tuple else list(parsed)
-        return json.loads(value)
+            if not isinstance(parsed, list):
+                raise TypeError(value)
+            converted = tuple(parsed) if (origin or annotation) is tuple else list(parsed)
+        else:
+            converted = json.loads(value)
+            if not isinstance(converted, dict):
+                raise TypeError(value)
     except (ValueError, TypeError) as exc:
         raise OptionError(
-            f"{owner} option '{name}' expects {getattr(annotation, '__name__', annotation)}, "
-            f"got '{value}'."
+            f"{owner} option '{name}' expects {_type_name(annotation)}, got '{value}'."
         ) from exc
+    return _checked(owner, name, annotation, converted)
 
 
 def build_options(cls: type[OptionsT], values: Mapping[str, Any] | None, *, owner: str) -> OptionsT:

@@ -120,7 +120,9 @@ def _read_columns(files: list[Path]) -> dict[str, list[Any]]:
 
 def _array(value: Any, where: Path, i: int, field: str) -> np.ndarray:
     if not isinstance(value, list):
-        raise DatasetError(where, f"is {type(value).__name__}, not a list.", trajectory=i, field=field)
+        raise DatasetError(
+            where, f"is {type(value).__name__}, not a list.", trajectory=i, field=field
+        )
     try:
         array = np.asarray(value)
     except (ValueError, TypeError, OverflowError) as exc:
@@ -222,7 +224,10 @@ def read_trajectories(where: Path, dtypes: dict[str, str] | None = None) -> list
         raise DatasetError(where, f"lacks the column(s) {', '.join(missing)}.")
     if "rews" not in columns:
         raise DatasetError(
-            where, "has no rewards; the harness needs TrajectoryWithRew.", trajectory=0, field="rews"
+            where,
+            "has no rewards; the harness needs TrajectoryWithRew.",
+            trajectory=0,
+            field="rews",
         )
     trajectories = []
     for i in range(len(columns["obs"])):

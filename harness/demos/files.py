@@ -240,8 +240,10 @@ _META_FIELDS: dict[str, tuple[str, Any]] = {
     ),
     "files": (
         "an object of SHA-256 hex digests by file path",
-        lambda v: isinstance(v, dict)
-        and all(isinstance(d, str) and len(d) == 64 and set(d) <= _HEX for d in v.values()),
+        lambda v: (
+            isinstance(v, dict)
+            and all(isinstance(d, str) and len(d) == 64 and set(d) <= _HEX for d in v.values())
+        ),
     ),
 }
 #: Fields that may be absent (older or hand-written datasets); checked when present.
@@ -269,7 +271,7 @@ def _read_meta(path: Path) -> dict[str, Any]:
     meta = read_json(meta_path)
     if not isinstance(meta, dict):
         raise DatasetError(meta_path, f"holds {_describe(meta)}, not a JSON object.")
-    for key, (kind, test) in _META_FIELDS.items():
+    for key in _META_FIELDS:
         if key not in meta:
             raise DatasetError(meta_path, "missing.", field=key)
     if meta["format"] != FORMAT or meta["format_version"] != FORMAT_VERSION:

@@ -69,7 +69,9 @@ def _from_pickle(path: Path) -> list[TrajectoryWithRew]:
     for i, t in enumerate(loaded):
         if not isinstance(t, TrajectoryWithRew):
             raise DatasetError(
-                path, "has no rewards; the harness needs TrajectoryWithRew.", trajectory=i,
+                path,
+                "has no rewards; the harness needs TrajectoryWithRew.",
+                trajectory=i,
                 field="rews",
             )
     return [dataclasses.replace(t, infos=None) for t in loaded]
@@ -79,7 +81,9 @@ class UnsafeImportWarning(UserWarning):
     """An import that may run code from the imported file (``allow_pickle=True``)."""
 
 
-def from_imitation(path: Path | str, spec: EnvSpec, *, allow_pickle: bool = False) -> Demonstrations:
+def from_imitation(
+    path: Path | str, spec: EnvSpec, *, allow_pickle: bool = False
+) -> Demonstrations:
     """Import demonstrations that imitation's ``serialize.save`` wrote.
 
     A directory (imitation's current format) and an ``.npz`` file (an old one)

@@ -458,6 +458,43 @@ def options_text(options: Mapping[str, Any]) -> str:
     return json.dumps(dict(options), sort_keys=True, separators=(",", ":"))
 
 
+class MixedSettingsError(ValueError):
+    """Rows under one label (or one corruption) that were run with different settings."""
+
+
+def _one_setting(runs: Sequence[Run]) -> None:
+    """Refuse to pool rows of one label, or one corruption, that ran with different settings.
+
+    A rerun after changing a learner option or the evaluation episodes leaves
+    the old rows beside the new ones; pooled, they would make one cell of two
+    experiments while the setup table shows only one of them.
+    """
+    groups: dict[tuple[str, ...], dict[str, set[str]]] = {}
+    for run in runs:
+        label = groups.setdefault(("label", run.env, run.label), {})
+        label.setdefault("learner", set()).add(run.learner)
+        label.setdefault("learner_options", set()).add(options_text(run.learner_options))
+        # Unknown (0 or None: an older row format, or a failed job's row) is no conflict.
+        if run.episodes:
+            label.setdefault("eval_episodes", set()).add(str(run.episodes))
+        if run.env_step_budget is not None:
+            label.setdefault("env_step_budget", set()).add(str(run.env_step_budget))
+        if run.corruption != NO_CORRUPTION:
+            corruption = groups.setdefault(("corruption", run.env, run.corruption), {})
+            corruption.setdefault("corruption_options", set()).add(
+                options_text(run.corruption_options)
+            )
+    for (kind, env, name), settings in sorted(groups.items()):
+        differing = {k: v for k, v in settings.items() if len(v) > 1}
+        if differing:
+            details = "; ".join(f"{k} {' vs '.join(sorted(v))}" for k, v in differing.items())
+            raise MixedSettingsError(
+                f"The rows of {kind} '{name}' on {env} were run with different settings "
+                f"({details}); pooling them would mix two experiments. Keep the rows of one "
+                "setting (harness run --replace-changed deletes the stale ones from a store)."
+            )
+
+
 def aggregate(
     runs: Sequence[Run],
     *,
@@ -473,6 +510,7 @@ def aggregate(
 
     Raises:
         ValueError: No rows, or rows of more than one suite.
+        MixedSettingsError: Rows of one label or corruption ran with different settings.
 
     """
     if not runs:
@@ -484,6 +522,7 @@ def aggregate(
             f"make one leaderboard per suite (--suite NAME)."
         )
     runs = sorted(runs, key=lambda r: r.job_key)
+    _one_setting(runs)
     boards = []
     for env in sorted({r.env for r in runs}):
         env_runs = [r for r in runs if r.env == env]

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from harness.names import is_safe_name, unsafe_name_problem
 from harness.sweep.row import COLUMN_NAMES, JSON_COLUMNS
 from harness.sweep.row import COLUMNS as STORE_COLUMNS
 
@@ -33,6 +34,10 @@ _FLOAT = frozenset(name for name, kind in STORE_COLUMNS if kind == "REAL")
 _JSON = JSON_COLUMNS
 #: Columns a leaderboard cannot do without.
 REQUIRED = ("job_key", "suite", "env", "learner", "corruption", "n_clean", "n_corrupted", "seed")
+#: Columns a rows file must have, though a failed job's cells in them are empty.
+REQUIRED_HEADER = (*REQUIRED, "status", "mean_return", "normalized_return")
+#: Columns whose values name files of a leaderboard directory (boards/ENV--CORRUPTION.md).
+NAME_COLUMNS = ("suite", "env", "learner", "label", "corruption")
 
 
 class RowError(ValueError):
@@ -114,21 +119,34 @@ def _blank(value: Any) -> bool:
     return value is None or (isinstance(value, str) and value.strip() == "")
 
 
+def _integer(value: Any) -> int:
+    number = float(value) if isinstance(value, str) else value
+    if isinstance(number, bool) or not float(number).is_integer():
+        raise ValueError("not an integer")
+    return int(number)
+
+
 def _parse(column: str, value: Any, where: str) -> Any:
     if _blank(value):
         return None
     try:
         if column in _INT:
-            return int(float(value)) if isinstance(value, str) else int(value)
+            return _integer(value)
         if column in _FLOAT:
-            return float(value)
+            number = float(value)
+            if not math.isfinite(number):
+                raise ValueError("not a finite number")
+            return number
         if column in _JSON:
             return json.loads(value) if isinstance(value, str) else value
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise RowError(
             f"{where}: column '{column}' holds {value!r}, which is not valid: {exc}"
         ) from exc
-    return str(value)
+    text = str(value)
+    if column in NAME_COLUMNS and not is_safe_name(text):
+        raise RowError(f"{where}: column '{column}' holds {unsafe_name_problem(text)}.")
+    return text
 
 
 def _float(value: float | None) -> float:
@@ -157,6 +175,8 @@ def parse_row(row: Mapping[str, Any], where: str) -> Run:
     status = p["status"] or "ok"
     if status not in ("ok", "failed"):
         raise RowError(f"{where}: column 'status' is {status!r}; expected 'ok' or 'failed'.")
+    if status == "ok" and p["mean_return"] is None:
+        raise RowError(f"{where}: the job succeeded but column 'mean_return' is empty.")
     return Run(
         job_key=p["job_key"],
         suite=p["suite"],
@@ -194,10 +214,18 @@ def read_csv(path: str | Path) -> list[dict[str, str]]:
     path = Path(path)
     with path.open(newline="", encoding="utf-8") as handle:
         reader = csv.DictReader(handle)
-        missing = [c for c in REQUIRED if c not in (reader.fieldnames or ())]
-        if missing:
-            raise RowError(f"{path}: the header lacks required column(s) {', '.join(missing)}.")
-        return [dict(row) for row in reader]
+        try:
+            missing = [c for c in REQUIRED_HEADER if c not in (reader.fieldnames or ())]
+            if missing:
+                raise RowError(f"{path}: the header lacks required column(s) {', '.join(missing)}.")
+            rows = []
+            for row in reader:
+                if None in row:
+                    raise RowError(f"{path}, line {reader.line_num}: more cells than the header.")
+                rows.append(dict(row))
+        except csv.Error as exc:
+            raise RowError(f"{path}, line {reader.line_num}: not valid CSV ({exc}).") from exc
+        return rows
 
 
 def read_store(path: str | Path) -> list[dict[str, Any]]:

@@ -73,7 +73,7 @@ class Traitor(Corruption):
         from harness.multiagent.rollout import rollout_joint
 
         if not isinstance(spec, JointEnvSpec):
-            raise TypeError(
+            raise ValueError(
                 f"Corruption 'traitor' needs a multi-agent environment (kind 'pettingzoo'); "
                 f"'{spec.name}' is of kind '{spec.kind}'."
             )

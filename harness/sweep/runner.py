@@ -9,6 +9,7 @@ every finished row stays, and running the same sweep again resumes.
 
 from __future__ import annotations
 
+import json
 import signal
 import threading
 import time
@@ -156,6 +157,89 @@ def pending_jobs(jobs: Sequence[Job], statuses: dict[str, str], *, retry_failed:
     ]
 
 
+class ChangedSettingsError(ValueError):
+    """The store holds rows of a label run with other settings than the sweep gives it now."""
+
+
+#: What fixes a label's numbers besides the grid cell: rows that differ in one of these
+#: must never be pooled under the label.
+LABEL_SETTINGS = ("learner", "learner_options", "eval_episodes", "env_step_budget")
+
+
+def _settings_text(settings: dict[str, Any]) -> str:
+    return json.dumps(settings, sort_keys=True, separators=(",", ":"))
+
+
+def changed_rows(
+    jobs: Sequence[Job], stored: Sequence[dict[str, Any]]
+) -> dict[tuple[str, str], tuple[list[str], dict[str, tuple[set[str], str]]]]:
+    """Find stored rows whose label now runs with other settings.
+
+    Args:
+        jobs: The sweep's jobs (all of one suite).
+        stored: :meth:`ResultsStore.settings` of that suite.
+
+    Returns:
+        By ``(env, label)``: the stale rows' job keys, and per differing setting
+        the stored values and the new value (JSON text).
+
+    """
+    now: dict[tuple[str, str], dict[str, Any]] = {}
+    for job in jobs:
+        now.setdefault(
+            (job.env, job.label),
+            {
+                "learner": job.learner,
+                "learner_options": json.loads(json.dumps(dict(job.learner_options))),
+                "eval_episodes": job.eval_episodes,
+                "env_step_budget": job.env_step_budget,
+            },
+        )
+    changes: dict[tuple[str, str], tuple[list[str], dict[str, tuple[set[str], str]]]] = {}
+    for row in stored:
+        new = now.get((row["env"], row["label"]))
+        if new is None:
+            continue
+        differing = [k for k in LABEL_SETTINGS if row[k] != new[k]]
+        if not differing:
+            continue
+        keys, fields = changes.setdefault((row["env"], row["label"]), ([], {}))
+        keys.append(row["job_key"])
+        for k in differing:
+            old, _ = fields.setdefault(k, (set(), _settings_text(new[k])))
+            old.add(_settings_text(row[k]))
+    return changes
+
+
+def _check_settings(
+    store: ResultsStore, spec: SweepSpec, jobs: Sequence[Job], replace: bool, console: Console
+) -> None:
+    changes = changed_rows(jobs, store.settings(spec.name))
+    if not changes:
+        return
+    described = "; ".join(
+        f"label '{label}' on {env}: "
+        + ", ".join(
+            f"{k} {' or '.join(sorted(old))} stored, {new} now" for k, (old, new) in fields.items()
+        )
+        for (env, label), (_, fields) in sorted(changes.items())
+    )
+    stale = [key for keys, _ in changes.values() for key in keys]
+    if not replace:
+        raise ChangedSettingsError(
+            f"{store.path} holds {len(stale)} rows of suite '{spec.name}' run with other "
+            f"settings than now ({described}); a leaderboard would pool them with the new "
+            "rows. Pass --replace-changed to delete those rows and run the jobs anew, or "
+            "use another --store."
+        )
+    store.delete(stale)
+    console.print(
+        f"Deleted {len(stale)} rows whose settings changed ({described}).",
+        highlight=False,
+        soft_wrap=True,
+    )
+
+
 def run_sweep(
     spec: SweepSpec,
     store_path: str | Path,
@@ -165,6 +249,7 @@ def run_sweep(
     ray_address: str | None = None,
     job_timeout: float | None = None,
     retry_failed: bool = False,
+    replace_changed: bool = False,
     console: Console | None = None,
     progress: bool = True,
 ) -> Summary:
@@ -179,6 +264,9 @@ def run_sweep(
         ray_address: Address of an existing Ray cluster; a local instance otherwise.
         job_timeout: Seconds a job may run; overrides the suite's ``job_timeout``.
         retry_failed: Run the jobs stored as failed again (their rows are replaced).
+        replace_changed: Delete the stored rows of a label whose settings
+            (:data:`LABEL_SETTINGS`) differ from the sweep's, and run its jobs anew;
+            by default such rows stop the sweep before it starts.
         console: Where progress and messages go; standard output by default.
         progress: Show the progress bar.
 
@@ -188,6 +276,8 @@ def run_sweep(
     Raises:
         SpecError: The spec names an unknown plugin or option.
         StoreError: The store is damaged, not a store, or used by another process.
+        ChangedSettingsError: The store holds rows of a label run with other
+            settings, and ``replace_changed`` is false.
 
     """
     console = console or Console()
@@ -199,6 +289,12 @@ def run_sweep(
     failures: list[Failure] = []
     interrupted = False
     with ResultsStore.open(store_path, write=True) as store:
+        try:
+            _check_settings(store, spec, jobs, replace_changed, console)
+        except BaseException:
+            if not isinstance(executor, str):
+                executor.shutdown()
+            raise
         todo = deque(pending_jobs(jobs, store.statuses(), retry_failed=retry_failed))
         skipped = len(jobs) - len(todo)
         if skipped:

@@ -11,7 +11,8 @@ A suite is a TOML file. Shipped suites live in ``harness/suites/NAME.toml``
 and are found by name (``harness run --suite quick``); any other file is
 given by path. Every key except ``name`` and ``envs`` is optional::
 
-    name = "example"                  # recorded in every row (column `suite`)
+    name = "example"                  # recorded in every row (column `suite`); letters,
+                                      # digits, '.', '_', '-' (it names files)
     description = "One line."
     envs = ["gridworld", "cartpole"]  # registry names (`harness list`)
     corruptions = ["action-flip", "random"]
@@ -69,6 +70,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from harness.names import is_safe_name, unsafe_name_problem
 from harness.options import OptionError, build_options, options_as_dict
 
 #: Corruption name of the jobs without corrupted demonstrations.
@@ -432,8 +434,9 @@ def spec_from_mapping(raw: Mapping[str, Any], *, source: str = "flags") -> Sweep
         if key not in raw:
             raise SpecError(f"{source}: missing key '{key}'.")
     name = raw["name"]
-    if not isinstance(name, str) or not name:
-        raise SpecError(f"{source}: 'name' must be a non-empty string, got {name!r}.")
+    if not is_safe_name(name):
+        # The name becomes results/NAME.sqlite and leaderboards/NAME.
+        raise SpecError(f"{source}: 'name' {unsafe_name_problem(name)}.")
     envs = _names(raw["envs"], "envs", source)
     if not envs:
         raise SpecError(f"{source}: 'envs' is empty.")

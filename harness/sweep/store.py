@@ -276,6 +276,33 @@ class ResultsStore:
             raise
         return True
 
+    def settings(self, suite: str) -> list[dict[str, Any]]:
+        """Return, per stored job of ``suite``, the columns that fix what its label ran.
+
+        Each dict holds ``job_key``, ``env``, ``label``, ``learner``,
+        ``learner_options`` (decoded), ``eval_episodes`` and ``env_step_budget``.
+        """
+        assert self._connection is not None
+        cursor = self._connection.execute(
+            "SELECT job_key, env, label, learner, learner_options, eval_episodes, "
+            "env_step_budget FROM results WHERE suite = ? ORDER BY job_key",
+            (suite,),
+        )
+        names = [d[0] for d in cursor.description]
+        return [_decode(dict(zip(names, values, strict=True))) for values in cursor]
+
+    def delete(self, job_keys: list[str]) -> int:
+        """Delete the rows of ``job_keys`` in one transaction; return how many there were."""
+        try:
+            with self._transaction() as c:
+                before = c.total_changes
+                c.executemany("DELETE FROM results WHERE job_key = ?", [(k,) for k in job_keys])
+                return c.total_changes - before
+        except sqlite3.OperationalError as exc:
+            if _is_locked(exc):
+                raise _locked_error(self.path, exc) from exc
+            raise
+
     def rows(self, *, decode: bool = False) -> list[dict[str, Any]]:
         """Return every row, ordered by suite, env, label, corruption, counts, seed.
 

@@ -81,7 +81,7 @@ def test_traitor_needs_a_multi_agent_environment() -> None:
         "Corruption 'traitor' needs a multi-agent environment (kind 'pettingzoo'); "
         "'gridworld' is of kind 'gymnasium'."
     )
-    with pytest.raises(TypeError, match=re.escape(message)):
+    with pytest.raises(ValueError, match=re.escape(message)):
         plugins.make_corruption("traitor").apply(demos, grid, 1, seed=0)
 
 

@@ -62,8 +62,8 @@ def test_imitation_data_of_another_env_is_rejected(tmp_path, mc_demos, capsys) -
         == 2
     )
     message = (
-        f"harness demos: error: {tmp_path / 'imitation'}: trajectory 0: field 'obs': per-step shape (2,) does "
-        "not match cartpole's observation space"
+        f"harness demos: error: {tmp_path / 'imitation'}: trajectory 0: field 'obs': "
+        "per-step shape (2,) does not match cartpole's observation space"
     )
     assert capsys.readouterr().err.startswith(message)
     assert not (tmp_path / "d").exists()

@@ -9,8 +9,9 @@ resumes and a finished one only rewrites the leaderboard.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
+
+from harness.cli.arguments import integer
 
 HELP = "Run a benchmark suite (default: quick) and write its leaderboard directory."
 
@@ -33,11 +34,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out", type=Path, help="leaderboard directory (default: leaderboards/SUITE)"
     )
-    parser.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    parser.add_argument(
+        "--workers", type=integer(1), help="worker processes (default: one per core)"
+    )
     parser.add_argument(
         "--gridworld",
         type=Path,
         help="RM-ENT grid-world results JSON (default: OUT/gridworld_paper.json if present)",
+    )
+    parser.add_argument(
+        "--replace-changed",
+        action="store_true",
+        help="rerun labels whose settings changed since their rows were stored (see harness run)",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write the leaderboard into an existing --out that is not a leaderboard directory",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -46,37 +59,38 @@ def run(args: argparse.Namespace) -> int:
     """Run the suite, then write the leaderboard of the suite's jobs in the store.
 
     Exits 0 when every job succeeded, 1 when some failed (the leaderboard is
-    written anyway and counts them), 130 when interrupted (no leaderboard), 2 on
-    a bad suite or store.
+    written anyway and counts them), 130 when interrupted (no leaderboard);
+    a bad suite, store or output directory goes to :func:`harness.cli.main` (exit 2).
     """
     from rich.console import Console
 
     from harness.cli.commands.leaderboard import write_leaderboard
+    from harness.leaderboard.report import check_out
     from harness.leaderboard.rows import read_store
-    from harness.sweep.executors import WorkerStartupError
     from harness.sweep.runner import print_summary, run_sweep
     from harness.sweep.spec import load_suite
-    from harness.sweep.store import StoreError
 
     console = Console()
-    try:
-        spec = load_suite(args.suite)
-        store = args.store or Path("results") / f"{spec.name}.sqlite"
-        out = args.out or Path("leaderboards") / spec.name
-        summary = run_sweep(
-            spec, store, workers=args.workers, console=console, progress=not args.no_progress
-        )
-        print_summary(summary, console)
-        if summary.interrupted:
-            return summary.exit_code
-        # Only this suite's current jobs: rows of an older version of the suite
-        # file (other budgets, say) may share the store and the suite name.
-        keys = {job.key for job in spec.jobs()}
-        rows = [row for row in read_store(store) if row["job_key"] in keys]
-        written = write_leaderboard(rows, str(store), out, args.gridworld)
-    except (StoreError, OSError, ValueError, WorkerStartupError) as exc:
-        # SpecError, RowError and GridworldTableError are ValueErrors naming file and field.
-        print(f"harness bench: error: {exc}", file=sys.stderr)
-        return 2
+    spec = load_suite(args.suite)
+    store = args.store or Path("results") / f"{spec.name}.sqlite"
+    out = args.out or Path("leaderboards") / spec.name
+    # Before the sweep: an hour of jobs should not end in "cannot write there".
+    check_out(out, force=args.force)
+    summary = run_sweep(
+        spec,
+        store,
+        workers=args.workers,
+        replace_changed=args.replace_changed,
+        console=console,
+        progress=not args.no_progress,
+    )
+    print_summary(summary, console)
+    if summary.interrupted:
+        return summary.exit_code
+    # Only this suite's current jobs: rows of an older version of the suite
+    # file (other budgets, say) may share the store and the suite name.
+    keys = {job.key for job in spec.jobs()}
+    rows = [row for row in read_store(store) if row["job_key"] in keys]
+    written = write_leaderboard(rows, str(store), out, args.gridworld, force=args.force)
     console.print(f"Leaderboard: {len(written)} files in {out} ({out / 'README.md'}).")
     return summary.exit_code

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -16,7 +15,10 @@ examples:
   harness leaderboard --rows leaderboards/quick/rows.csv --out leaderboards/quick
   cd leaderboards/paper && harness leaderboard --rows rows.csv --out .
 
-The same rows always give byte-identical files. A gridworld_paper.json already in
+The same rows always give byte-identical files. DIR must be new, empty or a
+leaderboard directory (it holds a .harness-leaderboard marker); --force writes
+into any other directory. Only files an earlier leaderboard wrote are ever
+deleted. A gridworld_paper.json already in
 the output directory (the RM-ENT grid-world benchmark's numbers) is rendered
 beside the paper's table unless --gridworld names another file.
 """
@@ -31,6 +33,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     source.add_argument("--rows", type=Path, help="a CSV of raw rows (harness results export)")
     parser.add_argument("--suite", help="the suite to report, when the rows hold several")
     parser.add_argument("--out", type=Path, required=True, help="the directory to write")
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write into an existing directory that is not a leaderboard directory "
+        "(replacing its files of the same names; nothing else is deleted)",
+    )
     parser.add_argument(
         "--gridworld",
         type=Path,
@@ -78,35 +86,35 @@ def gridworld_document(path: Path | None, out: Path) -> dict[str, Any] | None:
 
 
 def write_leaderboard(
-    rows: Sequence[dict[str, Any]], source: str, out: Path, gridworld: Path | None
+    rows: Sequence[dict[str, Any]],
+    source: str,
+    out: Path,
+    gridworld: Path | None,
+    *,
+    force: bool = False,
 ) -> list[Path]:
     """Render the rows' leaderboard into ``out``; return the files written."""
     from harness.leaderboard import report
 
+    report.check_out(out, force=force)
     document = gridworld_document(gridworld, out)
     files = report.render(rows, source=source, gridworld=document)
-    return report.write(files, out)
+    return report.write(files, out, force=force)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Write the leaderboard; exit 2 when the rows cannot be read."""
+    """Write the leaderboard (errors go to :func:`harness.cli.main`)."""
     from harness.leaderboard.rows import read_csv, read_store
-    from harness.sweep.store import StoreError
 
-    try:
-        if args.store is not None:
-            source = str(args.store)
-            rows = read_store(args.store)
-        else:
-            source = str(args.rows)
-            if not args.rows.is_file():
-                raise FileNotFoundError(f"No rows CSV at {args.rows}.")
-            rows = read_csv(args.rows)
-        rows = select_suite(rows, args.suite, source)
-        written = write_leaderboard(rows, source, args.out, args.gridworld)
-    except (StoreError, OSError, ValueError) as exc:
-        # RowError and GridworldTableError are ValueErrors naming the file, row and field.
-        print(f"harness leaderboard: error: {exc}", file=sys.stderr)
-        return 2
+    if args.store is not None:
+        source = str(args.store)
+        rows = read_store(args.store)
+    else:
+        source = str(args.rows)
+        if not args.rows.is_file():
+            raise FileNotFoundError(f"No rows CSV at {args.rows}.")
+        rows = read_csv(args.rows)
+    rows = select_suite(rows, args.suite, source)
+    written = write_leaderboard(rows, source, args.out, args.gridworld, force=args.force)
     print(f"Wrote {len(written)} files from {len(rows)} rows of {source}: {args.out / 'README.md'}")
     return 0

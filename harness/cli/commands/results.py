@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from collections import Counter
 from pathlib import Path
 
@@ -37,17 +36,15 @@ def _summary(rows: list[dict]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the chosen action; exit 2 when the store cannot be read."""
-    from harness.sweep.store import ResultsStore, StoreError
+    """Run the chosen action (errors go to :func:`harness.cli.main`)."""
+    from harness.sweep.store import ResultsStore
 
-    try:
-        with ResultsStore.open(args.store) as store:
-            if args.action == "export":
-                count = store.export_csv(args.out)
-                print(f"Wrote {count} rows of {args.store} to {args.out}.")
-            else:
-                _summary(store.rows())
-    except StoreError as exc:
-        print(f"harness results: error: {exc}", file=sys.stderr)
-        return 2
+    with ResultsStore.open(args.store) as store:
+        if args.action == "export":
+            if args.out.is_dir():
+                raise IsADirectoryError(f"--out {args.out} is a directory; name the CSV file.")
+            count = store.export_csv(args.out)
+            print(f"Wrote {count} rows of {args.store} to {args.out}.")
+        else:
+            _summary(store.rows())
     return 0

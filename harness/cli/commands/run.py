@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
+from harness.cli.arguments import integer, positive_seconds
 from harness.options import OptionError, parse_assignments
 
 HELP = "Run a sweep of benchmark jobs into a SQLite results store, resuming where it stopped."
@@ -76,11 +76,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     how = parser.add_argument_group("how to run it")
     how.add_argument("--store", type=Path, help="results store (default: results/SUITE.sqlite)")
     how.add_argument("--executor", choices=("local", "ray"), default="local")
-    how.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    how.add_argument("--workers", type=integer(1), help="worker processes (default: one per core)")
     how.add_argument("--ray-address", help="address of a running Ray cluster (e.g. 'auto')")
-    how.add_argument("--job-timeout", type=float, metavar="S", help="seconds one job may run")
+    how.add_argument(
+        "--job-timeout", type=positive_seconds, metavar="S", help="seconds one job may run"
+    )
     how.add_argument(
         "--retry-failed", action="store_true", help="run the jobs stored as failed again"
+    )
+    how.add_argument(
+        "--replace-changed",
+        action="store_true",
+        help="when a label's options or evaluation settings changed since its rows were "
+        "stored, delete its stale rows and run it anew (default: stop and say what changed)",
     )
     how.add_argument("--dry-run", action="store_true", help="list the jobs still to run and stop")
     how.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -135,42 +143,40 @@ def build_spec(args: argparse.Namespace) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the sweep; exit 0 if every job succeeded, 1 if some failed, 130 if interrupted."""
+    """Run the sweep; exit 0 if every job succeeded, 1 if some failed, 130 if interrupted.
+
+    Bad input (a suite, an option, a store) goes to :func:`harness.cli.main` (exit 2).
+    """
     from rich.console import Console
 
-    from harness.sweep.executors import WorkerStartupError
     from harness.sweep.runner import pending_jobs, print_summary, run_sweep
-    from harness.sweep.store import ResultsStore, StoreError
+    from harness.sweep.store import ResultsStore
 
     console = Console()
-    try:
-        spec = build_spec(args)
-        store = args.store or Path("results") / f"{spec.name}.sqlite"
-        if args.dry_run:
-            jobs = spec.jobs()
-            statuses: dict[str, str] = {}
-            if store.exists():
-                with ResultsStore.open(store) as existing:
-                    statuses = existing.statuses()
-            todo = pending_jobs(jobs, statuses, retry_failed=args.retry_failed)
-            for job in todo:
-                print(f"{job.key}  {job.describe()}")
-            print(f"{len(todo)} of {len(jobs)} jobs to run into {store}.")
-            return 0
-        summary = run_sweep(
-            spec,
-            store,
-            executor=args.executor,
-            workers=args.workers,
-            ray_address=args.ray_address,
-            job_timeout=args.job_timeout,
-            retry_failed=args.retry_failed,
-            console=console,
-            progress=not args.no_progress,
-        )
-    except (StoreError, ValueError, WorkerStartupError) as exc:
-        # SpecError and OptionError are ValueErrors; their messages name the file and key.
-        print(f"harness run: error: {exc}", file=sys.stderr)
-        return 2
+    spec = build_spec(args)
+    store = args.store or Path("results") / f"{spec.name}.sqlite"
+    if args.dry_run:
+        jobs = spec.jobs()
+        statuses: dict[str, str] = {}
+        if store.exists():
+            with ResultsStore.open(store) as existing:
+                statuses = existing.statuses()
+        todo = pending_jobs(jobs, statuses, retry_failed=args.retry_failed)
+        for job in todo:
+            print(f"{job.key}  {job.describe()}")
+        print(f"{len(todo)} of {len(jobs)} jobs to run into {store}.")
+        return 0
+    summary = run_sweep(
+        spec,
+        store,
+        executor=args.executor,
+        workers=args.workers,
+        ray_address=args.ray_address,
+        job_timeout=args.job_timeout,
+        retry_failed=args.retry_failed,
+        replace_changed=args.replace_changed,
+        console=console,
+        progress=not args.no_progress,
+    )
     print_summary(summary, console)
     return summary.exit_code
