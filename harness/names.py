@@ -29,6 +29,5 @@ def is_safe_name(name: object) -> bool:
     )
 
 
-def unsafe_name_problem(name: object) -> str:
-    """Say why ``name`` cannot be used, for an error message that names its source."""
-    return f"{name!r} is not a valid name (names use {NAME_RULE}; at most {MAX_LENGTH} characters)"
+#: What to say after "which is not a valid name".
+NAME_HINT = f"names use {NAME_RULE}; at most {MAX_LENGTH} characters"

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from harness.names import is_safe_name, unsafe_name_problem
+from harness.names import NAME_HINT, is_safe_name
 from harness.sweep.row import COLUMN_NAMES, JSON_COLUMNS
 from harness.sweep.row import COLUMNS as STORE_COLUMNS
 
@@ -145,7 +145,9 @@ def _parse(column: str, value: Any, where: str) -> Any:
         ) from exc
     text = str(value)
     if column in NAME_COLUMNS and not is_safe_name(text):
-        raise RowError(f"{where}: column '{column}' holds {unsafe_name_problem(text)}.")
+        raise RowError(
+            f"{where}: column '{column}' holds {text!r}, which is not a valid name ({NAME_HINT})."
+        )
     return text
 
 

@@ -70,7 +70,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from harness.names import is_safe_name, unsafe_name_problem
+from harness.names import NAME_HINT, is_safe_name
 from harness.options import OptionError, build_options, options_as_dict
 
 #: Corruption name of the jobs without corrupted demonstrations.
@@ -436,7 +436,7 @@ def spec_from_mapping(raw: Mapping[str, Any], *, source: str = "flags") -> Sweep
     name = raw["name"]
     if not is_safe_name(name):
         # The name becomes results/NAME.sqlite and leaderboards/NAME.
-        raise SpecError(f"{source}: 'name' {unsafe_name_problem(name)}.")
+        raise SpecError(f"{source}: 'name' is {name!r}, which is not a valid name ({NAME_HINT}).")
     envs = _names(raw["envs"], "envs", source)
     if not envs:
         raise SpecError(f"{source}: 'envs' is empty.")

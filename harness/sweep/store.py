@@ -177,7 +177,13 @@ class ResultsStore:
         self._lock_file.flush()
 
     def _open_for_writing(self) -> None:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(
+                f"Cannot create the folder {self.path.parent} of the results store "
+                f"{self.path}: {exc.strerror} ({exc.filename})."
+            ) from exc
         self._take_writer_lock()
         # isolation_level=None: transactions are the explicit BEGIN/COMMIT below.
         connection = sqlite3.connect(self.path, timeout=OPEN_TIMEOUT, isolation_level=None)
