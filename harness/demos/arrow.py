@@ -242,12 +242,13 @@ def read_trajectories(where: Path, dtypes: dict[str, str] | None = None) -> list
             raise DatasetError(
                 where, f"is {terminal!r}, not true or false.", trajectory=i, field="terminal"
             )
+        infos = _infos(columns["infos"][i], where, i)
         try:
             trajectories.append(
                 TrajectoryWithRew(
                     obs=obs,
                     acts=acts,
-                    infos=_infos(columns["infos"][i], where, i),
+                    infos=infos,
                     terminal=terminal,
                     rews=rews.astype(np.float64),
                 )

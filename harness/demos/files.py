@@ -214,7 +214,7 @@ def _is_int(value: Any) -> bool:
 def _numeric_dtype(value: Any) -> bool:
     try:
         return isinstance(value, str) and np.dtype(value).kind in NUMERIC_KINDS
-    except TypeError:
+    except Exception:  # NumPy's parser raises TypeError, ValueError, SyntaxError...
         return False
 
 
