@@ -31,9 +31,11 @@ json_values = st.recursive(
     | st.floats()
     | st.text(max_size=12)
     | st.sampled_from(["<f4", "<i8", "O", "gridworld", "false", "{}", '{"py/object": "os"}']),
-    lambda inner: st.lists(inner, max_size=5) | st.dictionaries(st.text(max_size=8), inner, max_size=4),
+    lambda inner: (
+        st.lists(inner, max_size=5) | st.dictionaries(st.text(max_size=8), inner, max_size=4)
+    ),
     max_leaves=12,
-)  # fmt: skip
+)
 # One element type per list (Arrow cannot store [1, [2]] or [True, 1.5]).
 numbers = st.sampled_from([st.integers(-3, 30), st.floats(), st.booleans()])
 steps = numbers.flatmap(
