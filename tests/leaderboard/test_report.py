@@ -14,6 +14,7 @@ from harness.leaderboard.rows import rows_csv
 from harness.sweep.store import ResultsStore
 
 EXPECTED_FILES = [
+    ".harness-leaderboard",
     "README.md",
     "boards/mountaincar--action-flip.md",
     "boards/mountaincar--random.md",
@@ -127,7 +128,8 @@ def test_gridworld_results_in_the_output_directory_are_kept(rows_file, tmp_path)
         ],
     }
     (out / "gridworld_paper.json").write_text(json.dumps(document))
-    assert main(["leaderboard", "--rows", str(rows_file), "--out", str(out)]) == 0
+    argv = ["leaderboard", "--rows", str(rows_file), "--out", str(out)]
+    assert main([*argv, "--force"]) == 0  # not a leaderboard directory yet
     assert (
         "| Mixture of correct | 1 | correct | 0.50 | 0.50 | 100% | 100% |"
         in (out / "gridworld_paper.md").read_text()
@@ -137,7 +139,11 @@ def test_gridworld_results_in_the_output_directory_are_kept(rows_file, tmp_path)
 
 def test_stale_board_files_are_removed(rows_file, tmp_path) -> None:
     out = tmp_path / "out"
-    (out / "plots").mkdir(parents=True)
+    assert main(["leaderboard", "--rows", str(rows_file), "--out", str(out)]) == 0
+    # A board an earlier write listed in the marker, whose rows are gone now.
+    marker = json.loads((out / ".harness-leaderboard").read_text())
+    marker["files"].append("plots/old--board.png")
+    (out / ".harness-leaderboard").write_text(json.dumps(marker))
     (out / "plots" / "old--board.png").write_bytes(b"old")
     assert main(["leaderboard", "--rows", str(rows_file), "--out", str(out)]) == 0
     assert not (out / "plots" / "old--board.png").exists()
