@@ -166,9 +166,13 @@ def test_a_row_name_error_is_a_row_error() -> None:
 
 
 @pytest.mark.parametrize("name", ["..", "../../x", "a/b", ".hidden", ""])
-def test_suite_names_follow_the_name_rule(tmp_path, name, capsys) -> None:
+def test_suite_names_follow_the_name_rule(tmp_path, name, capsys, monkeypatch) -> None:
+    # bench's defaults are relative: results/NAME.sqlite and leaderboards/NAME.
+    here = tmp_path / "work" / "here"
+    here.mkdir(parents=True)
+    monkeypatch.chdir(here)
     suite = tmp_path / "s.toml"
     suite.write_text(f'name = "{name}"\nenvs = ["gridworld"]\nlearners = ["bc"]\n')
     assert main(["bench", "--suite", str(suite), "--no-progress"]) == 2
     assert f"'name' is {name!r}, which is not a valid name" in capsys.readouterr().err
-    assert not (tmp_path / "README.md").exists() and not (tmp_path.parent / "README.md").exists()
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["here", "s.toml", "work"]
