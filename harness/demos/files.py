@@ -7,8 +7,10 @@ A dataset directory holds::
                         array dtypes and the SHA-256 of every trajectory file
 
 :func:`save` writes a temporary sibling directory and renames it into place, so
-``DIR`` is either complete or absent, and refuses to replace an existing
-directory unless asked. :func:`load` validates everything and raises
+``DIR`` is either complete or absent; it replaces only an empty directory or a
+dataset directory, and only when asked. :func:`load` reads data only (JSON and
+Arrow, never pickle or jsonpickle: datasets come from other people), requires
+checksums of every trajectory file, validates everything and raises
 :class:`DatasetError`, naming the file, the trajectory and the field. The same
 demonstrations give byte-identical files.
 """

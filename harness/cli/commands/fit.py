@@ -56,6 +56,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the fit and the evaluation")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--no-checksums",
+        action="store_true",
+        help="read DIR even if its meta.json lists no checksums (still as data only)",
+    )
 
 
 def fit_and_evaluate(args: argparse.Namespace) -> dict[str, Any]:
@@ -75,7 +80,7 @@ def fit_and_evaluate(args: argparse.Namespace) -> dict[str, Any]:
 
     spec = plugins.get_env(args.env)
     learner = plugins.make_learner(args.learner, parse_assignments(args.opt))
-    dataset = demos_io.load(args.demos, spec)
+    dataset = demos_io.load(args.demos, spec, verify=not args.no_checksums)
     result = learner.fit(
         list(dataset.trajectories), spec.task(args.env_step_budget), seed=args.seed
     )
