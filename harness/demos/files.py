@@ -89,10 +89,14 @@ def _plain(value: Any) -> Any:
 def _with_plain_infos(trajectories: Sequence[TrajectoryWithRew]) -> list[TrajectoryWithRew]:
     # imitation stores each step's info with jsonpickle, which writes NumPy values as
     # `py/` tags that :func:`load` refuses; plain JSON data is stored as plain JSON.
-    return [
-        t if t.infos is None else dataclasses.replace(t, infos=np.array(_plain(list(t.infos))))
-        for t in trajectories
-    ]
+    plain = []
+    for t in trajectories:
+        if t.infos is not None:
+            infos = np.empty(len(t.infos), dtype=object)  # one entry per step, never 2-D
+            infos[:] = [_plain(info) for info in t.infos]
+            t = dataclasses.replace(t, infos=infos)
+        plain.append(t)
+    return plain
 
 
 class DestinationError(FileExistsError):
@@ -118,7 +122,8 @@ def _check_destination(path: Path, overwrite: bool) -> None:
     is_dataset = False
     if meta.is_file() and not meta.is_symlink() and (path / TRAJECTORIES_DIR).is_dir():
         with contextlib.suppress(OSError, ValueError):
-            is_dataset = json.loads(meta.read_text()).get("format") == FORMAT
+            document = json.loads(meta.read_text())
+            is_dataset = isinstance(document, dict) and document.get("format") == FORMAT
     if foreign or not is_dataset:
         what = f"holds {', '.join(foreign)}" if foreign else "is not a harness dataset"
         raise DestinationError(

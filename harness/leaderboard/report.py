@@ -310,8 +310,10 @@ def _written_before(out: Path) -> set[str] | None:
         document = json.loads(marker.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError):
         return None
-    names = document.get("files") if isinstance(document, dict) else None
-    if document.get("format") != MARKER_FORMAT or not isinstance(names, list):
+    if not isinstance(document, dict) or document.get("format") != MARKER_FORMAT:
+        return None
+    names = document.get("files")
+    if not isinstance(names, list):
         return None
     return {name for name in names if _is_relative_file(name)}
 
@@ -390,8 +392,10 @@ def write(files: Mapping[str, bytes], out: str | Path, *, force: bool = False) -
     previous = check_out(out, force=force)
     targets = {relative: _inside(out, relative) for relative in files}
     written = []
-    # The marker last: an interrupted write leaves the previous marker, which still
-    # lists every file a later write may delete.
+    # First a marker listing the old and the new files, the final one last: a write
+    # interrupted at any point leaves a marker that lists every file it made.
+    claimed = sorted((previous | set(files)) - {MARKER_FILE})
+    _write_atomically(_inside(out, MARKER_FILE), _marker(claimed).encode("utf-8"))
     for relative in sorted(targets, key=lambda name: name == MARKER_FILE):
         _write_atomically(targets[relative], files[relative])
         written.append(targets[relative])

@@ -176,3 +176,27 @@ def test_suite_names_follow_the_name_rule(tmp_path, name, capsys, monkeypatch) -
     assert main(["bench", "--suite", str(suite), "--no-progress"]) == 2
     assert f"'name' is {name!r}, which is not a valid name" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["here", "s.toml", "work"]
+
+
+def test_an_interrupted_write_leaves_a_marker_listing_every_file_it_made(
+    suite_rows, tmp_path, monkeypatch
+) -> None:
+    out = tmp_path / "board"
+    files = report.render(suite_rows)
+    calls = []
+    real = report._write_atomically
+
+    def dies_on_the_fourth_file(path, content):
+        calls.append(path)
+        if len(calls) == 4:
+            raise KeyboardInterrupt
+        real(path, content)
+
+    monkeypatch.setattr(report, "_write_atomically", dies_on_the_fourth_file)
+    with pytest.raises(KeyboardInterrupt):
+        report.write(files, out)
+    marker = json.loads((out / report.MARKER_FILE).read_text())
+    assert marker["files"] == sorted(set(files) - {report.MARKER_FILE})
+    monkeypatch.setattr(report, "_write_atomically", real)
+    assert report.write(files, out)[-1] == out / report.MARKER_FILE
+    assert (out / report.MARKER_FILE).read_bytes() == files[report.MARKER_FILE]

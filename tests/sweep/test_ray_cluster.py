@@ -44,6 +44,9 @@ pytestmark = pytest.mark.ray_cluster
 RAY = str(Path(sys.executable).with_name("ray"))
 #: Longest a cluster step may take on a loaded machine before the test gives up.
 STEP_TIMEOUT = 90
+#: How long each job runs: long enough that a worker of the killed node notices
+#: its raylet is gone (about a second) before its job could finish.
+JOB_SECONDS = 6.0
 
 
 def free_ports(count: int) -> list[int]:
@@ -147,19 +150,21 @@ def _rows_stored(store: Path) -> int:
 def test_a_sweep_survives_losing_a_node(tmp_path, suite, cluster) -> None:
     spec = spec_from_mapping(
         suite(
-            learners={"fake": {"learner": "sweep-fake", "sleep": 2.0}},
+            learners={"fake": {"learner": "sweep-fake", "sleep": JOB_SECONDS}},
             n_corrupted=[0, 2],
-            seeds=[0, 1, 2, 3],
+            seeds=[0, 1, 2],
         )
     )
     store = tmp_path / "cluster.sqlite"
     killed: list[int] = []
 
     def kill_second_node() -> None:
-        # After the first row: the warm-up is over and both nodes run jobs.
+        # Half a job after the first row: the warm-up is over, the first jobs (which
+        # started together) are done, and the second node is in the middle of the next.
         deadline = time.monotonic() + 4 * STEP_TIMEOUT
         while _rows_stored(store) < 1 and time.monotonic() < deadline:
             time.sleep(0.2)
+        time.sleep(JOB_SECONDS / 2)
         killed.extend(cluster.second_raylet())
         kill(killed)
 
@@ -176,7 +181,7 @@ def test_a_sweep_survives_losing_a_node(tmp_path, suite, cluster) -> None:
     killer.join(timeout=STEP_TIMEOUT)
     assert len(killed) == 1, "the second node's raylet was not found"
     lost = [r for r in read_rows(store) if r["status"] == "failed"]
-    assert first.ok + first.failed == len(spec.jobs()) == 8
+    assert first.ok + first.failed == len(spec.jobs()) == 6
     assert lost, "no job ran on the second node when it was killed"
     assert all(r["traceback"].startswith("WorkerDiedError: Ray lost job") for r in lost)
     retried = run_sweep(
@@ -188,12 +193,12 @@ def test_a_sweep_survives_losing_a_node(tmp_path, suite, cluster) -> None:
         console=Console(file=io.StringIO()),
         progress=False,
     )
-    assert (retried.ok, retried.failed, retried.skipped) == (len(lost), 0, 8 - len(lost))
+    assert (retried.ok, retried.failed, retried.skipped) == (len(lost), 0, 6 - len(lost))
     on_cluster = read_rows(store, decode=False)
     assert sorted(r["job_key"] for r in on_cluster) == sorted(j.key for j in spec.jobs())
     assert all(r["status"] == "ok" for r in on_cluster)
     local = tmp_path / "local.sqlite"
-    run_sweep(spec, local, executor=LocalExecutor(2), console=Console(file=io.StringIO()))
+    run_sweep(spec, local, executor=LocalExecutor(3), console=Console(file=io.StringIO()))
     assert numbers(on_cluster) == numbers(read_rows(local, decode=False))
     # The CLI reads the same store: every job is there once, none failed.
     assert main(["results", "summary", "--store", str(store)]) == 0
