@@ -6,7 +6,8 @@ A suite is a TOML file. Shipped suites live in ``harness/suites/NAME.toml``
 and are found by name (``harness run --suite quick``); any other file is
 given by path. Every key except ``name`` and ``envs`` is optional::
 
-    name = "example"                  # recorded in every row (column `suite`)
+    name = "example"                  # recorded in every row (column `suite`); letters,
+                                      # digits, '.', '_', '-' (it names files)
     description = "One line."
     envs = ["gridworld", "cartpole"]  # registry names (`harness list`)
     corruptions = ["action-flip", "step-noise"]
@@ -53,6 +54,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from harness.names import NAME_HINT, is_safe_name
 from harness.sweep.jobs import Grid, Job, LearnerEntry, SpecError, expand_jobs
 
 _GRID_DEFAULTS: dict[str, Any] = {
@@ -255,8 +257,9 @@ def spec_from_mapping(raw: Mapping[str, Any], *, source: str = "flags") -> Sweep
         if key not in raw:
             raise SpecError(f"{source}: missing key '{key}'.")
     name = raw["name"]
-    if not isinstance(name, str) or not name:
-        raise SpecError(f"{source}: 'name' must be a non-empty string, got {name!r}.")
+    if not is_safe_name(name):
+        # The name becomes results/NAME.sqlite and leaderboards/NAME.
+        raise SpecError(f"{source}: 'name' is {name!r}, which is not a valid name ({NAME_HINT}).")
     envs = _names(raw["envs"], "envs", source)
     if not envs:
         raise SpecError(f"{source}: 'envs' is empty.")

@@ -176,7 +176,13 @@ class ResultsStore:
         self._lock_file.flush()
 
     def _open_for_writing(self) -> None:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(
+                f"Cannot create the folder {self.path.parent} of the results store "
+                f"{self.path}: {exc.strerror} ({exc.filename})."
+            ) from exc
         self._take_writer_lock()
         # isolation_level=None: transactions are the explicit BEGIN/COMMIT below.
         connection = sqlite3.connect(self.path, timeout=OPEN_TIMEOUT, isolation_level=None)
@@ -274,6 +280,33 @@ class ResultsStore:
                 raise _locked_error(self.path, exc) from exc
             raise
         return True
+
+    def settings(self, suite: str) -> list[dict[str, Any]]:
+        """Return, per stored job of ``suite``, the columns that fix what its label ran.
+
+        Each dict holds ``job_key``, ``env``, ``label``, ``learner``,
+        ``learner_options`` (decoded), ``eval_episodes`` and ``env_step_budget``.
+        """
+        assert self._connection is not None
+        cursor = self._connection.execute(
+            "SELECT job_key, env, label, learner, learner_options, eval_episodes, "
+            "env_step_budget FROM results WHERE suite = ? ORDER BY job_key",
+            (suite,),
+        )
+        names = [d[0] for d in cursor.description]
+        return [_decode(dict(zip(names, values, strict=True))) for values in cursor]
+
+    def delete(self, job_keys: list[str]) -> int:
+        """Delete the rows of ``job_keys`` in one transaction; return how many there were."""
+        try:
+            with self._transaction() as c:
+                before = c.total_changes
+                c.executemany("DELETE FROM results WHERE job_key = ?", [(k,) for k in job_keys])
+                return c.total_changes - before
+        except sqlite3.OperationalError as exc:
+            if _is_locked(exc):
+                raise _locked_error(self.path, exc) from exc
+            raise
 
     def rows(self, *, decode: bool = False) -> list[dict[str, Any]]:
         """Return every row, ordered by suite, env, label, corruption, counts, seed.

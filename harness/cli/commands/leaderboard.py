@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -16,7 +15,10 @@ examples:
   harness leaderboard --rows leaderboards/quick/rows.csv --out leaderboards/quick
   cd leaderboards/paper && harness leaderboard --rows rows.csv --out .
 
-The same rows always give byte-identical files. A gridworld_paper.json already in
+The same rows always give byte-identical files. DIR must be new, empty or a
+leaderboard directory (it holds a .harness-leaderboard marker); --force writes
+into any other directory. Only files an earlier leaderboard wrote are ever
+deleted. A gridworld_paper.json already in
 the output directory (the RM-ENT grid-world benchmark's numbers) is rendered
 beside the paper's table unless --gridworld names another file.
 """
@@ -36,6 +38,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="LEARNER",
         help="registry name of the learner compared with every other one (default: the "
         "shipped suite's reference, else the first learner label's learner)",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write into an existing directory that is not a leaderboard directory "
+        "(replacing its files of the same names; nothing else is deleted)",
     )
     parser.add_argument(
         "--gridworld",
@@ -97,6 +105,8 @@ def write_leaderboard(
     out: Path,
     gridworld: Path | None,
     reference: str | None = None,
+    *,
+    force: bool = False,
 ) -> list[Path]:
     """Render the rows' leaderboard into ``out``; return the files written.
 
@@ -107,10 +117,12 @@ def write_leaderboard(
         gridworld: The grid-world results file to render, if any.
         reference: The learner compared with the others; by default the
             shipped suite's reference, else the learner of the first label.
+        force: Write into an existing directory that is not a leaderboard's.
 
     """
     from harness.leaderboard import report
 
+    report.check_out(out, force=force)
     default = suite_reference(rows)
     if default is None:
         first = min(rows, key=lambda row: (str(row.get("label") or row["learner"]), row["job_key"]))
@@ -126,30 +138,26 @@ def write_leaderboard(
         reference_learner=chosen,
         reference_is_default=is_default and chosen == default_reference,
     )
-    return report.write(files, out)
+    return report.write(files, out, force=force)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Write the leaderboard; exit 2 when the rows cannot be read."""
+    """Write the leaderboard (errors go to :func:`harness.cli.main`)."""
     from harness.envs.references import warn_unnormalized
     from harness.leaderboard.rows import read_csv, read_store
-    from harness.sweep.store import StoreError
 
-    try:
-        if args.store is not None:
-            source = str(args.store)
-            rows = read_store(args.store)
-        else:
-            source = str(args.rows)
-            if not args.rows.is_file():
-                raise FileNotFoundError(f"No rows CSV at {args.rows}.")
-            rows = read_csv(args.rows)
-        rows = select_suite(rows, args.suite, source)
-        warn_unnormalized(rows)
-        written = write_leaderboard(rows, source, args.out, args.gridworld, args.reference)
-    except (StoreError, OSError, ValueError) as exc:
-        # RowError and GridworldTableError are ValueErrors naming the file, row and field.
-        print(f"harness leaderboard: error: {exc}", file=sys.stderr)
-        return 2
+    if args.store is not None:
+        source = str(args.store)
+        rows = read_store(args.store)
+    else:
+        source = str(args.rows)
+        if not args.rows.is_file():
+            raise FileNotFoundError(f"No rows CSV at {args.rows}.")
+        rows = read_csv(args.rows)
+    rows = select_suite(rows, args.suite, source)
+    warn_unnormalized(rows)
+    written = write_leaderboard(
+        rows, source, args.out, args.gridworld, args.reference, force=args.force
+    )
     print(f"Wrote {len(written)} files from {len(rows)} rows of {source}: {args.out / 'README.md'}")
     return 0
