@@ -1,13 +1,9 @@
-"""Behavioural cloning with early stopping on held-out transitions.
+"""Behavioural cloning, with three candidate snapshot rules (development only, issue #19).
 
-BC as the RM-ENT paper runs it (the settings of Ho, Gupta and Ermon 2016):
-imitation's :class:`imitation.algorithms.bc.BC` minimizes the negative
-log-likelihood of the expert actions under the paper's softmax policy
-(:mod:`harness.learners.policies`) with Adam (learning rate 1e-3) on batches
-of 128 pairs drawn with replacement, for 1001 batches. The pairs are split
-70/30 at random into training and validation sets; every 100 batches the
-validation log-likelihood is measured, and the snapshot with the best one is
-the policy returned.
+``selection``: ``pair-likelihood`` (Ho et al.: 70/30 random split of the pairs,
+best held-out log-likelihood), ``demo-accuracy`` (whole demonstrations held
+out, latest snapshot with the best held-out greedy accuracy) or ``final``
+(every pair, the network after the last batch).
 """
 
 from __future__ import annotations
@@ -16,7 +12,7 @@ import copy
 import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import torch
@@ -33,25 +29,12 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class BCOptions:
-    """Options of behavioural cloning.
-
-    Attributes:
-        batch_size: Pairs per gradient step, drawn with replacement.
-        n_batches: Gradient steps in total.
-        learning_rate: Adam learning rate.
-        validation_share: Share of the pairs held out to pick the snapshot.
-        check_every: Gradient steps between validation checks (the first
-            check follows the first step).
-        hidden_sizes: Widths of the policy's tanh layers.
-        ent_weight: Weight of imitation's entropy bonus (0: plain likelihood).
-        l2_weight: Weight of imitation's l2 penalty on the parameters.
-        subsample: Keep every ``subsample``-th pair per trajectory (random offset).
-
-    """
+    """Options of behavioural cloning."""
 
     batch_size: int = 128
     n_batches: int = 1001
     learning_rate: float = 1e-3
+    selection: Literal["final", "demo-accuracy", "pair-likelihood"] = "final"
     validation_share: float = 0.3
     check_every: int = 100
     hidden_sizes: tuple[int, ...] = (100, 100)
@@ -63,21 +46,22 @@ class BCOptions:
 def _batches_with_replacement(
     obs: np.ndarray, acts: np.ndarray, batch_size: int, rng: np.random.Generator
 ) -> Iterator[dict[str, np.ndarray]]:
-    """Yield batches of ``batch_size`` pairs drawn uniformly with replacement, forever."""
     while True:
         idx = rng.integers(len(acts), size=batch_size)
         yield {"obs": obs[idx], "acts": acts[idx]}
 
 
-def _mean_log_likelihood(policy: ActorCriticPolicy, obs: np.ndarray, acts: np.ndarray) -> float:
+def _scores(policy: ActorCriticPolicy, obs: np.ndarray, acts: np.ndarray) -> tuple[float, float]:
     with torch.no_grad():
         obs_tensor, _ = policy.obs_to_tensor(obs)
-        _, log_prob, _ = policy.evaluate_actions(obs_tensor, torch.as_tensor(acts))
-    return float(log_prob.mean())
+        dist = policy.get_distribution(obs_tensor)
+        log_prob = dist.log_prob(torch.as_tensor(acts))
+        greedy = dist.distribution.probs.argmax(dim=1).numpy()
+    return float(log_prob.mean()), float(np.mean(greedy == acts))
 
 
 class BC(Learner):
-    """Behavioural cloning (imitation's BC) with the paper's softmax policy and early stopping."""
+    """Behavioural cloning (imitation's BC) with the paper's softmax policy."""
 
     Options = BCOptions
 
@@ -88,18 +72,24 @@ class BC(Learner):
 
         opts = self.options
         require_supported_spaces(task, "BC")
-        if not 0 < opts.validation_share < 1:
-            raise ValueError(f"validation_share must lie in (0, 1), got {opts.validation_share}.")
         rng = np.random.default_rng(seed)
-        obs, acts = demo_transitions(demos, task, subsample=opts.subsample, rng=rng)
-        n_val = round(opts.validation_share * len(acts))
-        if n_val < 1 or n_val == len(acts):
-            raise ValueError(
-                f"BC cannot split {len(acts)} transitions into training and validation "
-                f"sets with validation_share={opts.validation_share}."
-            )
-        order = rng.permutation(len(acts))
-        val, train = order[:n_val], order[n_val:]
+        if opts.selection == "final":
+            obs, acts = demo_transitions(demos, task, subsample=opts.subsample, rng=rng)
+            train_obs, train_acts, val_obs, val_acts = obs, acts, obs, acts
+        elif opts.selection == "demo-accuracy":
+            n_val = max(1, round(opts.validation_share * len(demos)))
+            order = rng.permutation(len(demos))
+            val_d = [demos[i] for i in order[:n_val]]
+            train_d = [demos[i] for i in order[n_val:]]
+            train_obs, train_acts = demo_transitions(train_d, task, subsample=opts.subsample, rng=rng)
+            val_obs, val_acts = demo_transitions(val_d, task, subsample=opts.subsample, rng=rng)
+            obs = train_obs
+        else:
+            obs, acts = demo_transitions(demos, task, subsample=opts.subsample, rng=rng)
+            n_val = round(opts.validation_share * len(acts))
+            order = rng.permutation(len(acts))
+            val, train = order[:n_val], order[n_val:]
+            train_obs, train_acts, val_obs, val_acts = obs[train], acts[train], obs[val], acts[val]
 
         standardization = Standardization.fit(obs, task.observation_space)
         policy = make_actor_critic(
@@ -110,45 +100,53 @@ class BC(Learner):
             action_space=task.action_space,
             rng=rng,
             policy=policy,
-            demonstrations=_batches_with_replacement(obs[train], acts[train], opts.batch_size, rng),
+            demonstrations=_batches_with_replacement(train_obs, train_acts, opts.batch_size, rng),
             batch_size=opts.batch_size,
             optimizer_kwargs={"lr": opts.learning_rate},
             ent_weight=opts.ent_weight,
             l2_weight=opts.l2_weight,
             device="cpu",
-            # A logger without outputs: sweeps run thousands of fits.
             custom_logger=HierarchicalLogger(Logger(None, []), []),
         )
 
         checks: list[int] = []
-        likelihoods: list[float] = []
+        lls: list[float] = []
+        accs: list[float] = []
         best: dict[str, torch.Tensor] = {}
         steps = 0
 
         def check() -> None:
             nonlocal steps, best
             steps += 1
-            if (steps - 1) % opts.check_every:
+            if (steps - 1) % opts.check_every and steps != opts.n_batches:
                 return
-            likelihood = _mean_log_likelihood(trainer.policy, obs[val], acts[val])
-            if not likelihoods or likelihood > max(likelihoods):
+            ll, acc = _scores(trainer.policy, val_obs, val_acts)
+            if opts.selection == "demo-accuracy":
+                better = not accs or acc >= max(accs)
+            else:
+                better = not lls or ll > max(lls)
+            if opts.selection == "final" or better:
                 best = copy.deepcopy(trainer.policy.state_dict())
             checks.append(steps)
-            likelihoods.append(likelihood)
+            lls.append(ll)
+            accs.append(acc)
 
         with warnings.catch_warnings():
-            # imitation's BC logs its first batch's loss tensors with float(); harmless.
             warnings.filterwarnings("ignore", "Converting a tensor with requires_grad", UserWarning)
             trainer.train(n_batches=opts.n_batches, on_batch_end=check, progress_bar=False)
         trainer.policy.load_state_dict(best)
-        best_index = int(np.argmax(likelihoods))
+        if opts.selection == "final":
+            best_index = len(checks) - 1
+        elif opts.selection == "demo-accuracy":
+            best_index = len(accs) - 1 - int(np.argmax(accs[::-1]))
+        else:
+            best_index = int(np.argmax(lls))
         return FitResult(
             policy=SoftmaxPolicy.from_actor_critic(trainer.policy, standardization, seed),
             diagnostics={
-                "train_pairs": len(train),
-                "validation_pairs": n_val,
                 "checks": checks,
-                "validation_log_likelihood": likelihoods,
+                "log_likelihood": lls,
+                "accuracy": accs,
                 "best_batch": checks[best_index],
             },
         )
