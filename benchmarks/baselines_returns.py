@@ -1,4 +1,4 @@
-"""Returns of the baselines BC, FEM and GTAL on clean demonstrations (issue #5).
+"""Returns of the baselines BC, FEM and GTAL on clean demonstrations (issues #5 and #19).
 
 Each job fits one learner to ``--demos`` clean expert demonstrations
 (``harness.demos.generate(spec, n, seed=seed)``, as sweeps do), evaluates the
@@ -8,13 +8,15 @@ FEM and GTAL also report their learning curve: the normalized true return of
 their training episodes against environment steps, and the steps at which it
 first reaches ``--threshold``.
 
-Targets: BC >= 0.9 on cartpole, mountaincar and acrobot; FEM and GTAL >= 0.8
-on cartpole and acrobot within 1.5 M environment steps (mountaincar as
-measured).
+Targets: BC >= 0.95 in the grid world and >= 0.9 on cartpole, mountaincar and
+acrobot; FEM and GTAL >= 0.8 on cartpole and acrobot within 1.5 M environment
+steps (mountaincar as measured). The seeds 0-4 are evaluation seeds: BC's
+rule was chosen on seeds 100-102 (``benchmarks/results/bc-selection-dev/``).
 
 Usage:
     python benchmarks/baselines_returns.py                 # 5 seeds, 1.5 M steps
     python benchmarks/baselines_returns.py --quick         # 1 seed, 100 k steps
+    python benchmarks/baselines_returns.py --learners bc   # BC on all four envs
     python benchmarks/baselines_returns.py --learners fem gtal --envs acrobot \\
         --seeds 0 1 --env-steps 500000 --jobs 2 --opt fem.inner_loop=ppo
 
@@ -43,11 +45,15 @@ from harness.options import options_as_dict, parse_assignments
 
 INTERACTIVE = ("fem", "gtal")
 TARGETS = {"bc": 0.9, "fem": 0.8, "gtal": 0.8}
+#: Targets that differ from TARGETS in one environment.
+ENV_TARGETS = {("bc", "gridworld"): 0.95}
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--envs", nargs="+", default=["cartpole", "mountaincar", "acrobot"])
+    parser.add_argument(
+        "--envs", nargs="+", default=["gridworld", "cartpole", "mountaincar", "acrobot"]
+    )
     parser.add_argument("--learners", nargs="+", default=["bc", "fem", "gtal"])
     parser.add_argument("--seeds", nargs="+", type=int, default=None, help="default 0..4")
     parser.add_argument("--demos", type=int, default=10, help="clean demonstrations per job")
@@ -102,6 +108,7 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
         "fit_seconds": result.fit_seconds,
         "curve_env_steps": curve["env_steps"],
         "curve_return": curve["mean_return"],
+        "learning_curve": result.diagnostics.get("learning_curve"),
         "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
     }
 
@@ -157,7 +164,7 @@ def summarize(rows: list[dict[str, Any]], out: Path, threshold: float) -> list[d
                     "normalized_std": round(float(norm.std()), 3),
                     "normalized_min": round(float(norm.min()), 3),
                     "return_mean": round(float(np.mean([r["mean_return"] for r in group])), 2),
-                    "target": TARGETS.get(learner, ""),
+                    "target": ENV_TARGETS.get((learner, env), TARGETS.get(learner, "")),
                     "env_steps": int(np.mean([r["env_steps_used"] for r in group])),
                     f"reached_{threshold}": (
                         f"{len(reached)}/{len(group)}" if learner in INTERACTIVE else ""

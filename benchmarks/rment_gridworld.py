@@ -3,9 +3,11 @@
 Runs RM-ENT with the paper's M = 2 on its three demonstration sets, built as
 the table lists them: two correct paths; correct path 1 twice plus the
 adversarial path; correct path 2 twice plus three random walks (seed 0).
-Prints the weights (``w_d / M``) and the accuracy (share of the 24 non-goal
-cells whose greedy action is optimal) beside the paper's, and writes them as
-the JSON that ``harness leaderboard`` renders, and its Markdown beside it.
+Prints the weights (``w_d / M``) and the accuracy three ways (all 24
+non-goal cells with ties to action 0, the cells the correct demonstrations
+visit, all cells with uniformly random ties; see
+:mod:`rment_plugin.gridworld_paper`) beside the paper's, and writes them as
+JSON and the Markdown table rendered from it.
 
 Usage:
     python benchmarks/rment_gridworld.py     # writes leaderboards/paper/gridworld_paper.json
@@ -21,8 +23,8 @@ import numpy as np
 
 from harness import plugins
 from harness.envs import gridworld
-from harness.leaderboard import gridworld_paper
-from harness.leaderboard.gridworld_paper import PAPER
+from rment_plugin import gridworld_paper
+from rment_plugin.gridworld_paper import ACCURACIES, PAPER
 
 # The paper's table: which correct path each experiment repeats, and what it adds.
 CASES = {
@@ -30,6 +32,11 @@ CASES = {
     "adversarial": (["correct_1", "correct_1", "adversarial"], 0),
     "random": (["correct_2", "correct_2"], 3),
 }
+NOTES = {
+    "random": "the paper does not publish its random walks; ours are seeded (--seed), so "
+    "this row's cells and accuracies need not match the paper's.",
+}
+CELLS = np.array([cell for cell in range(gridworld.N_STATES) if cell != gridworld.GOAL])
 
 
 def measure(seed: int = 0) -> list[dict]:
@@ -41,12 +48,17 @@ def measure(seed: int = 0) -> list[dict]:
     for name, (kinds, n_random) in CASES.items():
         demos = [paths[k] for k in kinds] + [gridworld.random_walk(rng) for _ in range(n_random)]
         result = plugins.make_learner("rment", {"M": 2}).fit(demos, task, seed=seed)
+        visited = np.isin(CELLS, np.concatenate([paths[k].obs for k in kinds]))
+        measured = gridworld_paper.accuracies(
+            result.policy.action_probabilities(CELLS), gridworld.optimal_actions()[CELLS], visited
+        )
         experiments.append(
             {
                 "name": name,
                 "demos": [k.split("_")[0] for k in kinds] + ["random"] * n_random,
                 "weights": [round(float(w), 6) for w in result.weights],
-                "accuracy": round(gridworld.greedy_accuracy(result.policy), 6),
+                **{k: round(v, 6) if k in ACCURACIES else v for k, v in measured.items()},
+                **({"note": NOTES[name]} if name in NOTES else {}),
             }
         )
     return experiments
@@ -59,16 +71,14 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the random walks and the fit")
     args = parser.parse_args()
     experiments = measure(args.seed)
-    print(f"{'experiment':24} {'weights':30} {'accuracy':>9} {'paper':>6}")
+    columns = "".join(f"{name:>9}" for name in ("ties->0", "visited", "uniform", "paper"))
+    print(f"{'experiment':24} {'weights':30}{columns}")
     for experiment in experiments:
         paper = PAPER[experiment["name"]]
         weights = ", ".join(f"{w:.2f}" for w in experiment["weights"])
-        print(f"{paper.title:24} {weights:30} {experiment['accuracy']:9.1%} {paper.accuracy:6.0%}")
-    document = {
-        "command": "python benchmarks/rment_gridworld.py",
-        "accuracy": "share of the 24 non-goal cells whose greedy action is optimal",
-        "experiments": experiments,
-    }
+        measured = "".join(f"{experiment[key]:9.1%}" for key in ACCURACIES)
+        print(f"{paper.title:24} {weights:30}{measured}{paper.accuracy:9.0%}")
+    document = {"command": "python benchmarks/rment_gridworld.py", "experiments": experiments}
     document = gridworld_paper.validate(document, str(args.out))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(gridworld_paper.to_json(document))

@@ -7,6 +7,5 @@
   cells, scores, detection, cost.
 * :mod:`harness.leaderboard.tables`: Markdown, CSV and JSON text.
 * :mod:`harness.leaderboard.plots`: return-vs-corruption PNGs.
-* :mod:`harness.leaderboard.gridworld_paper`: the RM-ENT paper's grid-world table.
 * :mod:`harness.leaderboard.report`: a suite's leaderboard directory.
 """

@@ -1,8 +1,7 @@
 """A suite's leaderboard directory: README, tables, plots and data, from result rows.
 
-:func:`render` is a pure function from raw rows (and optionally the RM-ENT
-grid-world results) to the files of the directory, as bytes; :func:`write`
-puts them on disk. The directory holds the rows it was made from
+:func:`render` is a pure function from raw rows to the files of the directory,
+as bytes; :func:`write` puts them on disk. The directory holds the rows it was made from
 (``rows.csv``), so ``harness leaderboard --rows rows.csv --out .`` run inside
 it regenerates every file byte for byte.
 
@@ -16,7 +15,6 @@ Layout::
     cost.md            fit seconds and environment steps
     cells.csv  scores.csv  detection.csv  improvement.csv  cost.csv  leaderboard.json
     rows.csv           the raw rows
-    gridworld_paper.md / .json    the paper's grid-world table, when given
 """
 
 from __future__ import annotations
@@ -26,13 +24,12 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from harness.leaderboard import gridworld_paper, plots, tables
+from harness.leaderboard import plots, tables
 from harness.leaderboard.aggregate import REFERENCE_LEARNER, Board, Leaderboard, aggregate
 from harness.leaderboard.rows import parse_rows, rows_csv
 from harness.leaderboard.stats import DEFAULT_REPS, SHARE_RANGE
 
 ROWS_FILE = "rows.csv"
-GRIDWORLD_FILE = "gridworld_paper.json"
 #: Subdirectories whose files are all generated (stale ones are removed).
 GENERATED_DIRS = ("boards", "plots")
 
@@ -63,9 +60,8 @@ def _link(text: str, target: str) -> str:
     return f"[{text}]({target})"
 
 
-def _regenerate_command(gridworld: bool) -> str:
-    extra = f" --gridworld {GRIDWORLD_FILE}" if gridworld else ""
-    return f"harness leaderboard --rows {ROWS_FILE}{extra} --out ."
+def _regenerate_command() -> str:
+    return f"harness leaderboard --rows {ROWS_FILE} --out ."
 
 
 def _board_markdown(board: Board, slug: str, reference: str) -> str:
@@ -155,7 +151,7 @@ def _setup_markdown(leaderboard: Leaderboard) -> str:
     )
 
 
-def _readme(leaderboard: Leaderboard, slugs: list[str], gridworld: bool, reference: str) -> str:
+def _readme(leaderboard: Leaderboard, slugs: list[str], reference: str) -> str:
     suite = leaderboard.suite
     board_links = [f"boards/{slug}.md" for slug in slugs]
     lines = [
@@ -165,7 +161,7 @@ def _readme(leaderboard: Leaderboard, slugs: list[str], gridworld: bool, referen
         f"`harness bench --suite {suite}` runs the suite into a results store and writes "
         f"this directory (`harness leaderboard --store STORE --suite {suite} --out DIR` "
         "does the second step for any store). "
-        f"Inside this directory, `{_regenerate_command(gridworld)}` "
+        f"Inside this directory, `{_regenerate_command()}` "
         "regenerates every file byte for byte from the rows.",
         "",
         "## Summary",
@@ -185,8 +181,6 @@ def _readme(leaderboard: Leaderboard, slugs: list[str], gridworld: bool, referen
         f"- {_link(f'Probability of improvement of {reference}', 'improvement.md')}",
         f"- {_link('Cost: fit seconds and environment steps', 'cost.md')}",
     ]
-    if gridworld:
-        lines.append(f"- {_link('The paper grid-world table', 'gridworld_paper.md')}")
     data = [*tables.CSV_FILES, "leaderboard.json", ROWS_FILE]
     lines += [
         "- Data: " + ", ".join(_link(name, name) for name in data),
@@ -204,7 +198,6 @@ def render(
     rows: Iterable[Mapping[str, Any]],
     *,
     source: str = ROWS_FILE,
-    gridworld: Mapping[str, Any] | None = None,
     reference_learner: str = REFERENCE_LEARNER,
 ) -> dict[str, bytes]:
     """Return every file of a leaderboard directory by relative path.
@@ -212,8 +205,6 @@ def render(
     Args:
         rows: Raw result rows of one suite (CSV strings or store values).
         source: Where the rows come from, for error messages.
-        gridworld: A validated grid-world results document
-            (:func:`harness.leaderboard.gridworld_paper.load`), or ``None``.
         reference_learner: Registry name of the learner compared with the others.
 
     """
@@ -222,7 +213,7 @@ def render(
     slugs = tables.board_slugs(leaderboard.boards)
     colors = plots.learner_colors([info.label for info in leaderboard.learners])
     files: dict[str, str | bytes] = {
-        "README.md": _readme(leaderboard, slugs, gridworld is not None, reference_learner),
+        "README.md": _readme(leaderboard, slugs, reference_learner),
         ROWS_FILE: rows_csv(rows),
         "leaderboard.json": tables.leaderboard_json(leaderboard),
     }
@@ -260,9 +251,6 @@ def render(
     )
     for name, (records, header) in tables.CSV_FILES.items():
         files[name] = tables.records_csv(records(leaderboard), header)
-    if gridworld is not None:
-        files[GRIDWORLD_FILE] = gridworld_paper.to_json(gridworld)
-        files["gridworld_paper.md"] = gridworld_paper.to_markdown(gridworld)
     return {
         path: content if isinstance(content, bytes) else content.encode("utf-8")
         for path, content in sorted(files.items())

@@ -1,18 +1,36 @@
-"""Behavioural cloning, with three candidate snapshot rules (development only, issue #19).
+"""Behavioural cloning with a fixed training budget.
 
-``selection``: ``pair-likelihood`` (Ho et al.: 70/30 random split of the pairs,
-best held-out log-likelihood), ``demo-accuracy`` (whole demonstrations held
-out, latest snapshot with the best held-out greedy accuracy) or ``final``
-(every pair, the network after the last batch).
+imitation's :class:`imitation.algorithms.bc.BC` minimizes the negative
+log-likelihood of the demonstrated actions under the paper's softmax policy
+(:mod:`harness.learners.policies`) with Adam (learning rate 1e-3) on batches
+of 128 pairs drawn with replacement from every demonstrated pair, for 1001
+batches (Ho, Gupta and Ermon 2016, whose settings the RM-ENT paper reuses).
+The network after the last batch is the policy returned, as imitation's BC
+returns it.
+
+Ho et al. instead hold out 30% of the pairs and keep the snapshot with the
+best held-out likelihood. With a stochastic expert that splits its choices
+between optimal actions (the grid world's expert picks up or right at
+random), that rule keeps the untrained first snapshot: every trained one is
+confident about one of the tied actions and so loses likelihood on held-out
+pairs where the expert took the other. On development seeds (100-102; the
+comparison is in ``benchmarks/results/bc-selection-dev/``) it scored -0.03
+normalized in the grid world on two of three seeds, where the fixed budget
+reaches the expert on all three, and the fixed budget matched or beat
+held-out selection (by accuracy, on whole held-out demonstrations) in
+CartPole, MountainCar and Acrobot.
+
+A learning curve comes with every fit: the log-likelihood and accuracy
+(share of pairs whose greedy action is the demonstrated one) on the training
+pairs every ``check_every`` batches and after the last.
 """
 
 from __future__ import annotations
 
-import copy
 import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -29,13 +47,24 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class BCOptions:
-    """Options of behavioural cloning."""
+    """Options of behavioural cloning.
+
+    Attributes:
+        batch_size: Pairs per gradient step, drawn with replacement.
+        n_batches: Gradient steps in total; the network after the last is returned.
+        learning_rate: Adam learning rate.
+        check_every: Gradient steps between two points of the learning curve
+            (the first follows the first step, the last the last step).
+        hidden_sizes: Widths of the policy's tanh layers.
+        ent_weight: Weight of imitation's entropy bonus (0: plain likelihood).
+        l2_weight: Weight of imitation's l2 penalty on the parameters.
+        subsample: Keep every ``subsample``-th pair per trajectory (random offset).
+
+    """
 
     batch_size: int = 128
     n_batches: int = 1001
     learning_rate: float = 1e-3
-    selection: Literal["final", "demo-accuracy", "pair-likelihood"] = "final"
-    validation_share: float = 0.3
     check_every: int = 100
     hidden_sizes: tuple[int, ...] = (100, 100)
     ent_weight: float = 0.0
@@ -46,22 +75,26 @@ class BCOptions:
 def _batches_with_replacement(
     obs: np.ndarray, acts: np.ndarray, batch_size: int, rng: np.random.Generator
 ) -> Iterator[dict[str, np.ndarray]]:
+    """Yield batches of ``batch_size`` pairs drawn uniformly with replacement, forever."""
     while True:
         idx = rng.integers(len(acts), size=batch_size)
         yield {"obs": obs[idx], "acts": acts[idx]}
 
 
-def _scores(policy: ActorCriticPolicy, obs: np.ndarray, acts: np.ndarray) -> tuple[float, float]:
+def _fit_scores(
+    policy: ActorCriticPolicy, obs: np.ndarray, acts: np.ndarray
+) -> tuple[float, float]:
+    """Return the mean log-likelihood of ``acts`` and the share of greedy actions equal to them."""
     with torch.no_grad():
         obs_tensor, _ = policy.obs_to_tensor(obs)
-        dist = policy.get_distribution(obs_tensor)
-        log_prob = dist.log_prob(torch.as_tensor(acts))
-        greedy = dist.distribution.probs.argmax(dim=1).numpy()
+        distribution = policy.get_distribution(obs_tensor).distribution
+        log_prob = distribution.log_prob(torch.as_tensor(acts))
+        greedy = distribution.probs.argmax(dim=1).numpy()
     return float(log_prob.mean()), float(np.mean(greedy == acts))
 
 
 class BC(Learner):
-    """Behavioural cloning (imitation's BC) with the paper's softmax policy."""
+    """Behavioural cloning (imitation's BC) with the paper's softmax policy, 1001 batches."""
 
     Options = BCOptions
 
@@ -72,25 +105,13 @@ class BC(Learner):
 
         opts = self.options
         require_supported_spaces(task, "BC")
+        if opts.n_batches < 1 or opts.check_every < 1:
+            raise ValueError(
+                f"n_batches and check_every must be >= 1, got {opts.n_batches} and "
+                f"{opts.check_every}."
+            )
         rng = np.random.default_rng(seed)
-        if opts.selection == "final":
-            obs, acts = demo_transitions(demos, task, subsample=opts.subsample, rng=rng)
-            train_obs, train_acts, val_obs, val_acts = obs, acts, obs, acts
-        elif opts.selection == "demo-accuracy":
-            n_val = max(1, round(opts.validation_share * len(demos)))
-            order = rng.permutation(len(demos))
-            val_d = [demos[i] for i in order[:n_val]]
-            train_d = [demos[i] for i in order[n_val:]]
-            train_obs, train_acts = demo_transitions(train_d, task, subsample=opts.subsample, rng=rng)
-            val_obs, val_acts = demo_transitions(val_d, task, subsample=opts.subsample, rng=rng)
-            obs = train_obs
-        else:
-            obs, acts = demo_transitions(demos, task, subsample=opts.subsample, rng=rng)
-            n_val = round(opts.validation_share * len(acts))
-            order = rng.permutation(len(acts))
-            val, train = order[:n_val], order[n_val:]
-            train_obs, train_acts, val_obs, val_acts = obs[train], acts[train], obs[val], acts[val]
-
+        obs, acts = demo_transitions(demos, task, subsample=opts.subsample, rng=rng)
         standardization = Standardization.fit(obs, task.observation_space)
         policy = make_actor_critic(
             task.observation_space, task.action_space, standardization, opts.hidden_sizes
@@ -100,53 +121,34 @@ class BC(Learner):
             action_space=task.action_space,
             rng=rng,
             policy=policy,
-            demonstrations=_batches_with_replacement(train_obs, train_acts, opts.batch_size, rng),
+            demonstrations=_batches_with_replacement(obs, acts, opts.batch_size, rng),
             batch_size=opts.batch_size,
             optimizer_kwargs={"lr": opts.learning_rate},
             ent_weight=opts.ent_weight,
             l2_weight=opts.l2_weight,
             device="cpu",
+            # A logger without outputs: sweeps run thousands of fits.
             custom_logger=HierarchicalLogger(Logger(None, []), []),
         )
 
-        checks: list[int] = []
-        lls: list[float] = []
-        accs: list[float] = []
-        best: dict[str, torch.Tensor] = {}
+        curve: dict[str, list[float]] = {"batches": [], "log_likelihood": [], "accuracy": []}
         steps = 0
 
-        def check() -> None:
-            nonlocal steps, best
+        def record() -> None:
+            nonlocal steps
             steps += 1
             if (steps - 1) % opts.check_every and steps != opts.n_batches:
                 return
-            ll, acc = _scores(trainer.policy, val_obs, val_acts)
-            if opts.selection == "demo-accuracy":
-                better = not accs or acc >= max(accs)
-            else:
-                better = not lls or ll > max(lls)
-            if opts.selection == "final" or better:
-                best = copy.deepcopy(trainer.policy.state_dict())
-            checks.append(steps)
-            lls.append(ll)
-            accs.append(acc)
+            log_likelihood, accuracy = _fit_scores(trainer.policy, obs, acts)
+            curve["batches"].append(steps)
+            curve["log_likelihood"].append(log_likelihood)
+            curve["accuracy"].append(accuracy)
 
         with warnings.catch_warnings():
+            # imitation's BC logs its first batch's loss tensors with float(); harmless.
             warnings.filterwarnings("ignore", "Converting a tensor with requires_grad", UserWarning)
-            trainer.train(n_batches=opts.n_batches, on_batch_end=check, progress_bar=False)
-        trainer.policy.load_state_dict(best)
-        if opts.selection == "final":
-            best_index = len(checks) - 1
-        elif opts.selection == "demo-accuracy":
-            best_index = len(accs) - 1 - int(np.argmax(accs[::-1]))
-        else:
-            best_index = int(np.argmax(lls))
+            trainer.train(n_batches=opts.n_batches, on_batch_end=record, progress_bar=False)
         return FitResult(
             policy=SoftmaxPolicy.from_actor_critic(trainer.policy, standardization, seed),
-            diagnostics={
-                "checks": checks,
-                "log_likelihood": lls,
-                "accuracy": accs,
-                "best_batch": checks[best_index],
-            },
+            diagnostics={"train_pairs": len(acts), "batches": steps, "learning_curve": curve},
         )

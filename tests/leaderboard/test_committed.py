@@ -6,10 +6,12 @@ from pathlib import Path
 
 import pytest
 
-from harness.leaderboard import gridworld_paper, report
+from harness.leaderboard import report
 from harness.leaderboard.rows import read_csv
 
 LEADERBOARDS = Path(__file__).resolve().parents[2] / "leaderboards"
+#: Files beside a leaderboard that another command writes (benchmarks/rment_gridworld.py).
+NOT_GENERATED = {"gridworld_paper.json", "gridworld_paper.md"}
 
 
 def _committed() -> list[Path]:
@@ -20,19 +22,17 @@ def test_the_quick_and_paper_leaderboards_are_committed() -> None:
     committed = _committed()
     assert LEADERBOARDS / "quick" in committed
     assert LEADERBOARDS / "paper" in committed
-    # The paper's grid-world table is rendered beside the paper leaderboard.
-    assert (LEADERBOARDS / "paper" / report.GRIDWORLD_FILE).is_file()
 
 
 @pytest.mark.parametrize("folder", _committed(), ids=lambda path: path.name)
 def test_committed_leaderboard_regenerates_byte_for_byte(folder: Path) -> None:
-    gridworld = folder / report.GRIDWORLD_FILE
-    files = report.render(
-        read_csv(folder / report.ROWS_FILE),
-        source=str(folder / report.ROWS_FILE),
-        gridworld=gridworld_paper.load(gridworld) if gridworld.is_file() else None,
+    rows = folder / report.ROWS_FILE
+    files = report.render(read_csv(rows), source=str(rows))
+    on_disk = sorted(
+        str(p.relative_to(folder))
+        for p in folder.rglob("*")
+        if p.is_file() and p.name not in NOT_GENERATED
     )
-    on_disk = sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
     assert on_disk == sorted(files)
     for name, content in files.items():
         assert (folder / name).read_bytes() == content, f"{folder.name}/{name} differs"

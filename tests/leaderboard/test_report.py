@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 
@@ -110,29 +109,6 @@ def test_several_suites_need_a_choice(suite_rows, make_row, tmp_path, capsys) ->
 def test_missing_rows_file_is_a_clear_error(tmp_path, capsys) -> None:
     assert main(["leaderboard", "--rows", str(tmp_path / "none.csv"), "--out", str(tmp_path)]) == 2
     assert f"No rows CSV at {tmp_path / 'none.csv'}." in capsys.readouterr().err
-
-
-def test_gridworld_results_in_the_output_directory_are_kept(rows_file, tmp_path) -> None:
-    out = tmp_path / "out"
-    out.mkdir()
-    document = {
-        "command": "python benchmarks/rment_gridworld.py",
-        "experiments": [
-            {
-                "name": "correct",
-                "demos": ["correct", "correct"],
-                "weights": [0.5, 0.5],
-                "accuracy": 1.0,
-            }
-        ],
-    }
-    (out / "gridworld_paper.json").write_text(json.dumps(document))
-    assert main(["leaderboard", "--rows", str(rows_file), "--out", str(out)]) == 0
-    assert (
-        "| Mixture of correct | 1 | correct | 0.50 | 0.50 | 100% | 100% |"
-        in (out / "gridworld_paper.md").read_text()
-    )
-    assert "[The paper grid-world table](gridworld_paper.md)" in (out / "README.md").read_text()
 
 
 def test_stale_board_files_are_removed(rows_file, tmp_path) -> None:

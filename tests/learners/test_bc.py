@@ -4,7 +4,6 @@ import re
 
 import numpy as np
 import pytest
-from imitation.data.types import Trajectory
 
 from harness import plugins
 from harness.demos import rollouts
@@ -27,23 +26,46 @@ def test_bc_clones_the_greedy_grid_expert(grid_demos):
     np.testing.assert_array_equal(evaluate(result.policy, GRID, episodes=2, seed=0).returns, -8.0)
 
 
-def test_bc_checks_validation_every_100_batches_and_keeps_the_best(grid_demos):
+def test_bc_records_its_learning_curve_every_100_batches_and_after_the_last(grid_demos):
     d = BC({"n_batches": 250}).fit(grid_demos, GRID.task(), seed=0).diagnostics
-    assert d["checks"] == [1, 101, 201]
-    assert d["train_pairs"] == 56 and d["validation_pairs"] == 24
-    assert d["best_batch"] == d["checks"][int(np.argmax(d["validation_log_likelihood"]))]
+    curve = d["learning_curve"]
+    assert d["train_pairs"] == 80 and d["batches"] == 250
+    assert curve["batches"] == [1, 101, 201, 250]
+    assert len(curve["log_likelihood"]) == len(curve["accuracy"]) == 4
+    # One deterministic 8-step path: the clone ends up certain of every action.
+    assert curve["log_likelihood"][0] < np.log(0.5) < -1e-2 < curve["log_likelihood"][-1]
+    assert curve["accuracy"][-1] == 1.0
 
 
-def test_bc_returns_an_early_snapshot_when_later_ones_overfit():
-    # The stochastic expert splits between two optimal moves; with 80 pairs the
-    # network memorizes the training split and validates worse after batch 1.
+def test_bc_learns_past_the_first_batch_from_a_stochastic_expert_with_ties():
+    # The grid expert picks up or right at random wherever both are optimal, so
+    # no policy predicts its held-out pairs well; the old held-out-likelihood
+    # rule kept the untrained first snapshot (return -25, below random).
     demos = rollouts(GRID, GRID.load_expert(0), 10, seed=0)
-    late = BC({"n_batches": 301}).fit(demos, GRID.task(), seed=0)
-    first = BC({"n_batches": 1}).fit(demos, GRID.task(), seed=0)
-    assert late.diagnostics["best_batch"] == 1
-    np.testing.assert_array_equal(
-        late.policy.action_probabilities(CELLS), first.policy.action_probabilities(CELLS)
+    cell_actions = {}
+    for d in demos:
+        for cell, action in zip(d.obs[:-1], d.acts, strict=False):
+            cell_actions.setdefault(int(cell), set()).add(int(action))
+    assert any(len(actions) > 1 for actions in cell_actions.values())  # the data has ties
+
+    result = BC().fit(demos, GRID.task(), seed=0)
+    curve = result.diagnostics["learning_curve"]
+    assert curve["batches"][-1] == 1001 and result.diagnostics["batches"] == 1001
+    assert curve["log_likelihood"][-1] > curve["log_likelihood"][0]
+    first = BC({"n_batches": 1}).fit(demos, GRID.task(), seed=0).policy
+    assert not np.allclose(
+        result.policy.action_probabilities(CELLS), first.action_probabilities(CELLS)
     )
+    returns = evaluate(result.policy, GRID, episodes=2, seed=0).returns
+    assert returns.mean() > GRID.reference.random
+    np.testing.assert_array_equal(returns, -8.0)
+
+
+def test_bc_rejects_an_empty_budget(grid_demos):
+    with pytest.raises(
+        ValueError, match=re.escape("n_batches and check_every must be >= 1, got 0")
+    ):
+        BC({"n_batches": 0}).fit(grid_demos, GRID.task(), seed=0)
 
 
 def test_bc_same_seed_same_policy(grid_demos):
@@ -61,10 +83,3 @@ def test_bc_balances_cartpole_from_box_observations(cartpole_demos):
     agreement = np.mean(actions == cartpole_demos[0].acts)
     assert agreement > 0.97
     assert evaluate(result.policy, spec, episodes=3, seed=0).mean > 400
-
-
-def test_bc_needs_pairs_for_both_splits(grid_demos):
-    demo = grid_demos[0]
-    one_step = [Trajectory(obs=demo.obs[:2], acts=demo.acts[:1], infos=None, terminal=False)]
-    with pytest.raises(ValueError, match=re.escape("BC cannot split 1 transitions")):
-        BC().fit(one_step, GRID.task(), seed=0)

@@ -34,11 +34,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--out", type=Path, help="leaderboard directory (default: leaderboards/SUITE)"
     )
     parser.add_argument("--workers", type=int, help="worker processes (default: one per core)")
-    parser.add_argument(
-        "--gridworld",
-        type=Path,
-        help="RM-ENT grid-world results JSON (default: OUT/gridworld_paper.json if present)",
-    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -73,9 +68,9 @@ def run(args: argparse.Namespace) -> int:
         # file (other budgets, say) may share the store and the suite name.
         keys = {job.key for job in spec.jobs()}
         rows = [row for row in read_store(store) if row["job_key"] in keys]
-        written = write_leaderboard(rows, str(store), out, args.gridworld)
+        written = write_leaderboard(rows, str(store), out)
     except (StoreError, OSError, ValueError, WorkerStartupError) as exc:
-        # SpecError, RowError and GridworldTableError are ValueErrors naming file and field.
+        # SpecError and RowError are ValueErrors naming file and field.
         print(f"harness bench: error: {exc}", file=sys.stderr)
         return 2
     console.print(f"Leaderboard: {len(written)} files in {out} ({out / 'README.md'}).")

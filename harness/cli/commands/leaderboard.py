@@ -16,9 +16,7 @@ examples:
   harness leaderboard --rows leaderboards/quick/rows.csv --out leaderboards/quick
   cd leaderboards/paper && harness leaderboard --rows rows.csv --out .
 
-The same rows always give byte-identical files. A gridworld_paper.json already in
-the output directory (the RM-ENT grid-world benchmark's numbers) is rendered
-beside the paper's table unless --gridworld names another file.
+The same rows always give byte-identical files.
 """
 
 
@@ -31,11 +29,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     source.add_argument("--rows", type=Path, help="a CSV of raw rows (harness results export)")
     parser.add_argument("--suite", help="the suite to report, when the rows hold several")
     parser.add_argument("--out", type=Path, required=True, help="the directory to write")
-    parser.add_argument(
-        "--gridworld",
-        type=Path,
-        help="RM-ENT grid-world results JSON (default: OUT/gridworld_paper.json if present)",
-    )
 
 
 def select_suite(rows: Sequence[dict[str, Any]], suite: str | None, source: str) -> list[dict]:
@@ -63,28 +56,11 @@ def select_suite(rows: Sequence[dict[str, Any]], suite: str | None, source: str)
     return chosen
 
 
-def gridworld_document(path: Path | None, out: Path) -> dict[str, Any] | None:
-    """Load the grid-world results to render: ``path``, else the one already in ``out``."""
-    from harness.leaderboard import gridworld_paper
-    from harness.leaderboard.report import GRIDWORLD_FILE
-
-    if path is None:
-        path = out / GRIDWORLD_FILE
-        if not path.is_file():
-            return None
-    elif not path.is_file():
-        raise FileNotFoundError(f"No grid-world results file at {path}.")
-    return gridworld_paper.load(path)
-
-
-def write_leaderboard(
-    rows: Sequence[dict[str, Any]], source: str, out: Path, gridworld: Path | None
-) -> list[Path]:
+def write_leaderboard(rows: Sequence[dict[str, Any]], source: str, out: Path) -> list[Path]:
     """Render the rows' leaderboard into ``out``; return the files written."""
     from harness.leaderboard import report
 
-    document = gridworld_document(gridworld, out)
-    files = report.render(rows, source=source, gridworld=document)
+    files = report.render(rows, source=source)
     return report.write(files, out)
 
 
@@ -103,9 +79,9 @@ def run(args: argparse.Namespace) -> int:
                 raise FileNotFoundError(f"No rows CSV at {args.rows}.")
             rows = read_csv(args.rows)
         rows = select_suite(rows, args.suite, source)
-        written = write_leaderboard(rows, source, args.out, args.gridworld)
+        written = write_leaderboard(rows, source, args.out)
     except (StoreError, OSError, ValueError) as exc:
-        # RowError and GridworldTableError are ValueErrors naming the file, row and field.
+        # RowError is a ValueError naming the file, row and field.
         print(f"harness leaderboard: error: {exc}", file=sys.stderr)
         return 2
     print(f"Wrote {len(written)} files from {len(rows)} rows of {source}: {args.out / 'README.md'}")
