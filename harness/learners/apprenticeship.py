@@ -58,6 +58,13 @@ class ApprenticeshipOptions(InnerLoopSettings):
             whole budget, and a value never raises it.
         steps_per_iteration: Least state-action pairs sampled per iteration
             (rounded up to a multiple of ``n_envs``).
+        min_iterations: Fewest policy iterations to split the budget into:
+            when it holds fewer than this many batches of
+            ``steps_per_iteration``, each batch shrinks to ``budget /
+            min_iterations`` pairs (at least one step per environment). 1,
+            the default, never shrinks the paper's batches; a short budget
+            (20,000 steps in the grid world: 4 TRPO steps of 5,000) then
+            leaves the policy near uniform.
         n_envs: Environments stepped side by side (in one process) while sampling.
         hidden_sizes: Widths of the policy's tanh layers.
         value_hidden_sizes: Widths of the critic's tanh layers.
@@ -68,6 +75,7 @@ class ApprenticeshipOptions(InnerLoopSettings):
 
     env_steps: int | None = None
     steps_per_iteration: int = 5000
+    min_iterations: int = 1
     n_envs: int = 8
     hidden_sizes: tuple[int, ...] = (100, 100)
     value_hidden_sizes: tuple[int, ...] = (100, 100)
@@ -153,11 +161,16 @@ class Apprenticeship(Learner, abc.ABC):
         name = type(self).__name__
         n_actions = require_supported_spaces(task, name)
         rng = np.random.default_rng(seed)
-        n_steps = math.ceil(opts.steps_per_iteration / opts.n_envs)
-        batch = n_steps * opts.n_envs
+        if opts.min_iterations < 1:
+            raise ValueError(f"min_iterations must be >= 1, got {opts.min_iterations}.")
         budget = task.env_step_budget
         if opts.env_steps is not None:
             budget = min(budget, opts.env_steps)
+        per_iteration = opts.steps_per_iteration
+        if opts.min_iterations > 1:
+            per_iteration = min(per_iteration, budget // opts.min_iterations)
+        n_steps = max(1, math.ceil(per_iteration / opts.n_envs))
+        batch = n_steps * opts.n_envs
         iterations = budget // batch
         if iterations < 1:
             raise ValueError(

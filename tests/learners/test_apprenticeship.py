@@ -83,6 +83,22 @@ def test_env_steps_option_lowers_the_budget(grid_demos):
     assert result.env_steps == 1000
 
 
+def test_min_iterations_shrinks_the_batch_of_a_short_budget(grid_demos):
+    # 2600 steps hold 5 batches of 500; 10 iterations need batches of 260 -> 65 steps x 4 envs.
+    result = FEM({**SMALL, "min_iterations": 10}).fit(
+        grid_demos, GRID.task(env_step_budget=2600), seed=0
+    )
+    d = result.diagnostics
+    assert (d["steps_per_iteration"], d["iterations"], result.env_steps) == (260, 10, 2600)
+    # A budget that already holds enough batches keeps the paper's batch size.
+    kept = FEM({**SMALL, "min_iterations": 2}).fit(
+        grid_demos, GRID.task(env_step_budget=1000), seed=0
+    )
+    assert (kept.diagnostics["steps_per_iteration"], kept.diagnostics["iterations"]) == (500, 2)
+    with pytest.raises(ValueError, match="min_iterations must be >= 1, got 0"):
+        FEM({**SMALL, "min_iterations": 0}).fit(grid_demos, GRID.task(env_step_budget=1000), seed=0)
+
+
 def test_a_budget_below_one_iteration_is_rejected(grid_demos):
     message = (
         "FEM has a budget of 400 environment steps (task 'gridworld' allows 400, option "
