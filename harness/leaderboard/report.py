@@ -1,8 +1,7 @@
 """A suite's leaderboard directory: README, tables, plots and data, from result rows.
 
-:func:`render` is a pure function from raw rows (and optionally the RM-ENT
-grid-world results) to the files of the directory, as bytes; :func:`write`
-puts them on disk. The directory holds the rows it was made from
+:func:`render` is a pure function from raw rows to the files of the directory,
+as bytes; :func:`write` puts them on disk. The directory holds the rows it was made from
 (``rows.csv``), so ``harness leaderboard --rows rows.csv --out .`` run inside
 it regenerates every file byte for byte.
 
@@ -16,7 +15,6 @@ Layout::
     cost.md            fit seconds and environment steps
     cells.csv  scores.csv  detection.csv  improvement.csv  cost.csv  leaderboard.json
     rows.csv           the raw rows
-    gridworld_paper.md / .json    the paper's grid-world table, when given
     .harness-leaderboard          marker: the files this directory's leaderboard wrote
 
 :func:`write` only writes into a new or empty directory or one holding the
@@ -34,14 +32,13 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from harness.leaderboard import gridworld_paper, plots, tables
+from harness.leaderboard import plots, tables
 from harness.leaderboard.aggregate import Board, Leaderboard, aggregate
 from harness.leaderboard.rows import parse_rows
 from harness.leaderboard.stats import DEFAULT_REPS, SHARE_RANGE
 from harness.sweep.row import rows_csv
 
 ROWS_FILE = "rows.csv"
-GRIDWORLD_FILE = "gridworld_paper.json"
 #: The file that marks a directory as a leaderboard and lists the files it wrote.
 MARKER_FILE = ".harness-leaderboard"
 MARKER_FORMAT = "robust-il-harness/leaderboard"
@@ -78,9 +75,8 @@ def _link(text: str, target: str) -> str:
     return f"[{text}]({target})"
 
 
-def _regenerate_command(gridworld: bool, flags: str) -> str:
-    extra = f" --gridworld {GRIDWORLD_FILE}" if gridworld else ""
-    return f"harness leaderboard --rows {ROWS_FILE}{extra}{flags} --out ."
+def _regenerate_command(flags: str) -> str:
+    return f"harness leaderboard --rows {ROWS_FILE}{flags} --out ."
 
 
 def _board_markdown(board: Board, slug: str, reference: str) -> str:
@@ -170,9 +166,7 @@ def _setup_markdown(leaderboard: Leaderboard) -> str:
     )
 
 
-def _readme(
-    leaderboard: Leaderboard, slugs: list[str], gridworld: bool, reference: str, flags: str
-) -> str:
+def _readme(leaderboard: Leaderboard, slugs: list[str], reference: str, flags: str) -> str:
     from harness.sweep.suites import list_suites
 
     suite = leaderboard.suite
@@ -189,7 +183,7 @@ def _readme(
         f"{bench} runs the suite into a results store and writes "
         f"this directory (`harness leaderboard --store STORE --suite {suite} --out DIR` "
         "does the second step for any store). "
-        f"Inside this directory, `{_regenerate_command(gridworld, flags)}` "
+        f"Inside this directory, `{_regenerate_command(flags)}` "
         "regenerates every file byte for byte from the rows.",
         "",
         "## Summary",
@@ -209,8 +203,6 @@ def _readme(
         f"- {_link(f'Probability of improvement of {reference}', 'improvement.md')}",
         f"- {_link('Cost: fit seconds and environment steps', 'cost.md')}",
     ]
-    if gridworld:
-        lines.append(f"- {_link('The paper grid-world table', 'gridworld_paper.md')}")
     data = [*tables.CSV_FILES, "leaderboard.json", ROWS_FILE]
     lines += [
         "- Data: " + ", ".join(_link(name, name) for name in data),
@@ -228,7 +220,6 @@ def render(
     rows: Iterable[Mapping[str, Any]],
     *,
     source: str = ROWS_FILE,
-    gridworld: Mapping[str, Any] | None = None,
     reference_learner: str,
     reference_is_default: bool = True,
 ) -> dict[str, bytes]:
@@ -237,8 +228,6 @@ def render(
     Args:
         rows: Raw result rows of one suite (CSV strings or store values).
         source: Where the rows come from, for error messages.
-        gridworld: A validated grid-world results document
-            (:func:`harness.leaderboard.gridworld_paper.load`), or ``None``.
         reference_learner: Registry name of the learner compared with the others.
         reference_is_default: Whether it is the suite's own reference; if not, the
             README's regeneration command names it (``--reference``).
@@ -252,7 +241,6 @@ def render(
         "README.md": _readme(
             leaderboard,
             slugs,
-            gridworld is not None,
             reference_learner,
             "" if reference_is_default else f" --reference {reference_learner}",
         ),
@@ -293,9 +281,6 @@ def render(
     )
     for name, (records, header) in tables.CSV_FILES.items():
         files[name] = tables.records_csv(records(leaderboard), header)
-    if gridworld is not None:
-        files[GRIDWORLD_FILE] = gridworld_paper.to_json(gridworld)
-        files["gridworld_paper.md"] = gridworld_paper.to_markdown(gridworld)
     files[MARKER_FILE] = _marker(sorted(files))
     return {
         path: content if isinstance(content, bytes) else content.encode("utf-8")

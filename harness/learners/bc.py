@@ -1,18 +1,32 @@
-"""Behavioural cloning with early stopping on held-out transitions.
+"""Behavioural cloning with a fixed training budget.
 
-BC as the RM-ENT paper runs it (the settings of Ho, Gupta and Ermon 2016):
 imitation's :class:`imitation.algorithms.bc.BC` minimizes the negative
-log-likelihood of the expert actions under the paper's softmax policy
+log-likelihood of the demonstrated actions under the paper's softmax policy
 (:mod:`harness.learners.policies`) with Adam (learning rate 1e-3) on batches
-of 128 pairs drawn with replacement, for 1001 batches. The pairs are split
-70/30 at random into training and validation sets; every 100 batches the
-validation log-likelihood is measured, and the snapshot with the best one is
-the policy returned.
+of 128 pairs drawn with replacement from every demonstrated pair, for 1001
+batches (Ho, Gupta and Ermon 2016, whose settings the RM-ENT paper reuses).
+The network after the last batch is the policy returned, as imitation's BC
+returns it.
+
+Ho et al. instead hold out 30% of the pairs and keep the snapshot with the
+best held-out likelihood. With a stochastic expert that splits its choices
+between optimal actions (the grid world's expert picks up or right at
+random), that rule keeps the untrained first snapshot: every trained one is
+confident about one of the tied actions and so loses likelihood on held-out
+pairs where the expert took the other. On development seeds (100-102; the
+comparison is in ``benchmarks/results/bc-selection-dev/``) it scored -0.03
+normalized in the grid world on two of three seeds, where the fixed budget
+reaches the expert on all three, and the fixed budget matched or beat
+held-out selection (by accuracy, on whole held-out demonstrations) in
+CartPole, MountainCar and Acrobot.
+
+A learning curve comes with every fit: the log-likelihood and accuracy
+(share of pairs whose greedy action is the demonstrated one) on the training
+pairs every ``check_every`` batches and after the last.
 """
 
 from __future__ import annotations
 
-import copy
 import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -37,11 +51,10 @@ class BCOptions:
 
     Attributes:
         batch_size: Pairs per gradient step, drawn with replacement.
-        n_batches: Gradient steps in total.
+        n_batches: Gradient steps in total; the network after the last is returned.
         learning_rate: Adam learning rate.
-        validation_share: Share of the pairs held out to pick the snapshot.
-        check_every: Gradient steps between validation checks (the first
-            check follows the first step).
+        check_every: Gradient steps between two points of the learning curve
+            (the first follows the first step, the last the last step).
         hidden_sizes: Widths of the policy's tanh layers.
         ent_weight: Weight of imitation's entropy bonus (0: plain likelihood).
         l2_weight: Weight of imitation's l2 penalty on the parameters.
@@ -52,7 +65,6 @@ class BCOptions:
     batch_size: int = 128
     n_batches: int = 1001
     learning_rate: float = 1e-3
-    validation_share: float = 0.3
     check_every: int = 100
     hidden_sizes: tuple[int, ...] = (100, 100)
     ent_weight: float = 0.0
@@ -69,15 +81,20 @@ def _batches_with_replacement(
         yield {"obs": obs[idx], "acts": acts[idx]}
 
 
-def _mean_log_likelihood(policy: ActorCriticPolicy, obs: np.ndarray, acts: np.ndarray) -> float:
+def _fit_scores(
+    policy: ActorCriticPolicy, obs: np.ndarray, acts: np.ndarray
+) -> tuple[float, float]:
+    """Return the mean log-likelihood of ``acts`` and the share of greedy actions equal to them."""
     with torch.no_grad():
         obs_tensor, _ = policy.obs_to_tensor(obs)
-        _, log_prob, _ = policy.evaluate_actions(obs_tensor, torch.as_tensor(acts))
-    return float(log_prob.mean())
+        distribution = policy.get_distribution(obs_tensor).distribution
+        log_prob = distribution.log_prob(torch.as_tensor(acts))
+        greedy = distribution.probs.argmax(dim=1).numpy()
+    return float(log_prob.mean()), float(np.mean(greedy == acts))
 
 
 class BC(Learner):
-    """Behavioural cloning (imitation's BC) with the paper's softmax policy and early stopping."""
+    """Behavioural cloning (imitation's BC) with the paper's softmax policy, 1001 batches."""
 
     Options = BCOptions
 
@@ -88,19 +105,13 @@ class BC(Learner):
 
         opts = self.options
         require_supported_spaces(task, "BC")
-        if not 0 < opts.validation_share < 1:
-            raise ValueError(f"validation_share must lie in (0, 1), got {opts.validation_share}.")
+        if opts.n_batches < 1 or opts.check_every < 1:
+            raise ValueError(
+                f"n_batches and check_every must be >= 1, got {opts.n_batches} and "
+                f"{opts.check_every}."
+            )
         rng = np.random.default_rng(seed)
         obs, acts = demo_transitions(demos, task, subsample=opts.subsample, rng=rng)
-        n_val = round(opts.validation_share * len(acts))
-        if n_val < 1 or n_val == len(acts):
-            raise ValueError(
-                f"BC cannot split {len(acts)} transitions into training and validation "
-                f"sets with validation_share={opts.validation_share}."
-            )
-        order = rng.permutation(len(acts))
-        val, train = order[:n_val], order[n_val:]
-
         standardization = Standardization.fit(obs, task.observation_space)
         policy = make_actor_critic(
             task.observation_space, task.action_space, standardization, opts.hidden_sizes
@@ -110,7 +121,7 @@ class BC(Learner):
             action_space=task.action_space,
             rng=rng,
             policy=policy,
-            demonstrations=_batches_with_replacement(obs[train], acts[train], opts.batch_size, rng),
+            demonstrations=_batches_with_replacement(obs, acts, opts.batch_size, rng),
             batch_size=opts.batch_size,
             optimizer_kwargs={"lr": opts.learning_rate},
             ent_weight=opts.ent_weight,
@@ -120,35 +131,24 @@ class BC(Learner):
             custom_logger=HierarchicalLogger(Logger(None, []), []),
         )
 
-        checks: list[int] = []
-        likelihoods: list[float] = []
-        best: dict[str, torch.Tensor] = {}
+        curve: dict[str, list[float]] = {"batches": [], "log_likelihood": [], "accuracy": []}
         steps = 0
 
-        def check() -> None:
-            nonlocal steps, best
+        def record() -> None:
+            nonlocal steps
             steps += 1
-            if (steps - 1) % opts.check_every:
+            if (steps - 1) % opts.check_every and steps != opts.n_batches:
                 return
-            likelihood = _mean_log_likelihood(trainer.policy, obs[val], acts[val])
-            if not likelihoods or likelihood > max(likelihoods):
-                best = copy.deepcopy(trainer.policy.state_dict())
-            checks.append(steps)
-            likelihoods.append(likelihood)
+            log_likelihood, accuracy = _fit_scores(trainer.policy, obs, acts)
+            curve["batches"].append(steps)
+            curve["log_likelihood"].append(log_likelihood)
+            curve["accuracy"].append(accuracy)
 
         with warnings.catch_warnings():
             # imitation's BC logs its first batch's loss tensors with float(); harmless.
             warnings.filterwarnings("ignore", "Converting a tensor with requires_grad", UserWarning)
-            trainer.train(n_batches=opts.n_batches, on_batch_end=check, progress_bar=False)
-        trainer.policy.load_state_dict(best)
-        best_index = int(np.argmax(likelihoods))
+            trainer.train(n_batches=opts.n_batches, on_batch_end=record, progress_bar=False)
         return FitResult(
             policy=SoftmaxPolicy.from_actor_critic(trainer.policy, standardization, seed),
-            diagnostics={
-                "train_pairs": len(train),
-                "validation_pairs": n_val,
-                "checks": checks,
-                "validation_log_likelihood": likelihoods,
-                "best_batch": checks[best_index],
-            },
+            diagnostics={"train_pairs": len(acts), "batches": steps, "learning_curve": curve},
         )

@@ -38,11 +38,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--workers", type=integer(1), help="worker processes (default: one per core)"
     )
     parser.add_argument(
-        "--gridworld",
-        type=Path,
-        help="RM-ENT grid-world results JSON (default: OUT/gridworld_paper.json if present)",
-    )
-    parser.add_argument(
         "--replace-changed",
         action="store_true",
         help="rerun labels whose settings changed since their rows were stored (see harness run)",
@@ -91,8 +86,6 @@ def run(args: argparse.Namespace) -> int:
     # file (other budgets, say) may share the store and the suite name.
     keys = {job.key for job in spec.jobs()}
     rows = [row for row in read_store(store) if row["job_key"] in keys]
-    written = write_leaderboard(
-        rows, str(store), out, args.gridworld, spec.reference, force=args.force
-    )
+    written = write_leaderboard(rows, str(store), out, spec.reference, force=args.force)
     console.print(f"Leaderboard: {len(written)} files in {out} ({out / 'README.md'}).")
     return summary.exit_code

@@ -18,9 +18,7 @@ examples:
 The same rows always give byte-identical files. DIR must be new, empty or a
 leaderboard directory (it holds a .harness-leaderboard marker); --force writes
 into any other directory. Only files an earlier leaderboard wrote are ever
-deleted. A gridworld_paper.json already in
-the output directory (the RM-ENT grid-world benchmark's numbers) is rendered
-beside the paper's table unless --gridworld names another file.
+deleted.
 """
 
 
@@ -44,11 +42,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="write into an existing directory that is not a leaderboard directory "
         "(replacing its files of the same names; nothing else is deleted)",
-    )
-    parser.add_argument(
-        "--gridworld",
-        type=Path,
-        help="RM-ENT grid-world results JSON (default: OUT/gridworld_paper.json if present)",
     )
 
 
@@ -77,20 +70,6 @@ def select_suite(rows: Sequence[dict[str, Any]], suite: str | None, source: str)
     return chosen
 
 
-def gridworld_document(path: Path | None, out: Path) -> dict[str, Any] | None:
-    """Load the grid-world results to render: ``path``, else the one already in ``out``."""
-    from harness.leaderboard import gridworld_paper
-    from harness.leaderboard.report import GRIDWORLD_FILE
-
-    if path is None:
-        path = out / GRIDWORLD_FILE
-        if not path.is_file():
-            return None
-    elif not path.is_file():
-        raise FileNotFoundError(f"No grid-world results file at {path}.")
-    return gridworld_paper.load(path)
-
-
 def suite_reference(rows: Sequence[dict[str, Any]]) -> str | None:
     """Return the reference learner of the shipped suite the rows belong to, if it is shipped."""
     from harness.sweep.suites import list_suites, load_suite
@@ -103,7 +82,6 @@ def write_leaderboard(
     rows: Sequence[dict[str, Any]],
     source: str,
     out: Path,
-    gridworld: Path | None,
     reference: str | None = None,
     *,
     force: bool = False,
@@ -114,7 +92,6 @@ def write_leaderboard(
         rows: The raw rows of one suite.
         source: Where they come from, for messages.
         out: The directory to write.
-        gridworld: The grid-world results file to render, if any.
         reference: The learner compared with the others; by default the
             shipped suite's reference, else the learner of the first label.
         force: Write into an existing directory that is not a leaderboard's.
@@ -130,11 +107,9 @@ def write_leaderboard(
     else:
         default_reference, is_default = default, True
     chosen = reference or default_reference
-    document = gridworld_document(gridworld, out)
     files = report.render(
         rows,
         source=source,
-        gridworld=document,
         reference_learner=chosen,
         reference_is_default=is_default and chosen == default_reference,
     )
@@ -156,8 +131,6 @@ def run(args: argparse.Namespace) -> int:
         rows = read_csv(args.rows)
     rows = select_suite(rows, args.suite, source)
     warn_unnormalized(rows)
-    written = write_leaderboard(
-        rows, source, args.out, args.gridworld, args.reference, force=args.force
-    )
+    written = write_leaderboard(rows, source, args.out, args.reference, force=args.force)
     print(f"Wrote {len(written)} files from {len(rows)} rows of {source}: {args.out / 'README.md'}")
     return 0
