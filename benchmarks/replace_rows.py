@@ -20,7 +20,8 @@ import argparse
 from collections import Counter
 from pathlib import Path
 
-from harness.leaderboard.rows import read_csv, read_store, rows_csv
+from harness.leaderboard.rows import read_csv, read_store
+from harness.sweep.row import rows_csv
 
 
 def replace(old: list[dict], new: list[dict], *, allow_failed: bool) -> list[dict]:

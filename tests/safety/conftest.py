@@ -49,7 +49,7 @@ def suite_rows():
 
 @pytest.fixture
 def rows_file(suite_rows, tmp_path) -> Path:
-    from harness.leaderboard.rows import rows_csv
+    from harness.sweep.row import rows_csv
 
     path = tmp_path / "input" / "rows.csv"
     path.parent.mkdir()

@@ -8,7 +8,8 @@ import pytest
 
 from harness.cli import main
 from harness.leaderboard.aggregate import MixedSettingsError, aggregate
-from harness.leaderboard.rows import parse_rows, rows_csv
+from harness.leaderboard.rows import parse_rows
+from harness.sweep.row import rows_csv
 
 
 @pytest.fixture
@@ -40,7 +41,7 @@ def test_rows_of_one_label_with_different_options_are_not_pooled(
 def test_rows_with_different_eval_episodes_are_not_pooled(suite_rows) -> None:
     rows = [dict(r, eval_episodes=10 if r["seed"] == 0 else 50) for r in suite_rows]
     with pytest.raises(MixedSettingsError, match=re.escape("eval_episodes 10 vs 50")):
-        aggregate(parse_rows(rows, "rows"))
+        aggregate(parse_rows(rows, "rows"), reference_learner="rment")
 
 
 def test_rows_with_different_corruption_options_are_not_pooled(suite_rows) -> None:
@@ -51,4 +52,4 @@ def test_rows_with_different_corruption_options_are_not_pooled(suite_rows) -> No
         for r in suite_rows
     ]
     with pytest.raises(MixedSettingsError, match=re.escape("corruption 'random' on mountaincar")):
-        aggregate(parse_rows(rows, "rows"))
+        aggregate(parse_rows(rows, "rows"), reference_learner="rment")

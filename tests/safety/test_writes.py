@@ -10,7 +10,8 @@ import pytest
 from harness import demos
 from harness.cli import main
 from harness.leaderboard import report
-from harness.leaderboard.rows import RowError, rows_csv
+from harness.leaderboard.rows import RowError
+from harness.sweep.row import rows_csv
 
 
 def _corrupt(source, out, *extra):
