@@ -19,6 +19,7 @@ Usage:
     python benchmarks/peers_rpil.py                       # 5 seeds, 100 episodes
     python benchmarks/peers_rpil.py --seeds 0 --episodes 10
     python benchmarks/peers_rpil.py --out benchmarks/results/peers-rpil
+    python benchmarks/peers_rpil.py --clean-only --out benchmarks/results/peers-rpil
 """
 
 from __future__ import annotations
@@ -54,11 +55,49 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--n", type=int, default=10, help="expert and corrupted demos each")
     parser.add_argument("--out", type=Path, default=None, help="directory for rows and table")
+    parser.add_argument(
+        "--clean-only",
+        action="store_true",
+        help="fit rpil to the expert demonstrations alone (plain logistic regression)",
+    )
     return parser.parse_args(argv)
+
+
+def clean_only(args: argparse.Namespace, argv: list[str] | None) -> int:
+    """R-PIL on the expert demonstrations alone: the ceiling of its policy class."""
+    lines = [
+        "R-PIL on the 10 expert demonstrations alone; command: "
+        + " ".join(["python benchmarks/peers_rpil.py", *(argv or [])]),
+        f"mean over seeds {args.seeds} of the mean greedy return over {args.episodes} episodes",
+        "",
+        f"{'env':12} {'rpil clean':>10} {'sd':>6} {'expert':>8}",
+    ]
+    for env in dict.fromkeys(case[0] for case in CASES):
+        spec = plugins.get_env(env)
+        returns = []
+        for seed in args.seeds:
+            clean = generate(spec, args.n, seed=seed)
+            result = plugins.make_learner("rpil").fit(
+                list(clean.trajectories), spec.task(), seed=seed
+            )
+            returns.append(evaluate(result.policy, spec, episodes=args.episodes, seed=seed).mean)
+            print(json.dumps({"env": env, "seed": seed, "mean_return": returns[-1]}), flush=True)
+        sd = statistics.stdev(returns) if len(returns) > 1 else 0.0
+        lines.append(
+            f"{env:12} {statistics.mean(returns):10.1f} {sd:6.1f} {spec.reference.expert:8.1f}"
+        )
+    table = "\n".join(lines)
+    print("\n" + table)
+    if args.out:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "clean-only.txt").write_text(table + "\n")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    if args.clean_only:
+        return clean_only(args, argv)
     rows = []
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)

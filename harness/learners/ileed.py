@@ -72,7 +72,7 @@ class ILEEDOptions:
             The reference runs 20 full-batch restarts; 3 minibatch restarts
             keep a fit near BC's cost while still guarding against the
             flipped solution (``pi`` the anti-expert, every ``sigma`` near 0).
-        n_batches: Adam steps per restart.
+        n_batches: Adam steps per restart (the reference takes 2000 full-batch steps).
         batch_size: Pairs per step, drawn with replacement (as our BC).
         learning_rate: Adam learning rate of ``pi`` and ``g`` (reference 1e-3).
         omega_learning_rate: Adam learning rate of the ``omega_i`` (reference 1e-2).
