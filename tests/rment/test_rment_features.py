@@ -42,3 +42,17 @@ def test_coarsened_maps_are_smoother_members_of_the_same_family() -> None:
     assert RBFFeatures(per_dim=3).coarsened() == RBFFeatures(per_dim=2, width=1.5)
     fourier = FourierFeatures()
     assert fourier.coarsened() is fourier
+
+
+def test_linear_features_are_the_standardized_observation_and_a_bias() -> None:
+    from harness.features import LinearFeatures
+
+    obs = np.array([[1.0, 10.0], [3.0, 10.0], [5.0, 10.0]])
+    linear = LinearFeatures().fit(obs)
+    np.testing.assert_allclose(
+        linear.transform(np.array([[3.0, 10.0], [7.0, 12.0]])),
+        # std of (1, 3, 5) is sqrt(8/3); a constant dimension is left unscaled.
+        [[0.0, 0.0, 1.0], [4 / np.sqrt(8 / 3), 2.0, 1.0]],
+    )
+    assert linear.n_features == 3 and LinearFeatures(bias=False).fit(obs).n_features == 2
+    assert LinearFeatures().coarsened() == LinearFeatures()

@@ -114,7 +114,7 @@ def test_cross_fitted_scores_drop_the_adversary_that_memorizing_keeps(grid_paths
     crossfit = fit_auto(demos, "crossfit")
     np.testing.assert_allclose(crossfit.weights, [0.5, 0.5, 0.0])
     gains = crossfit.diagnostics["gains"]
-    # Both copies clear the 3 nats of evidence; the adversary is below chance.
+    # Both copies beat chance held out by far; the adversary is below chance.
     assert gains[0] == gains[1] > 3.0 > 0.0 > gains[2]
 
 

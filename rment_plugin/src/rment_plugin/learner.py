@@ -139,7 +139,7 @@ class RMENTOptions:
     feature_choice: str = "auto"
     length: str = "total"
     folds: int = 5
-    evidence: float = 3.0
+    evidence: float = 0.0
     split: bool = True
     split_evidence: float = 0.1
     features: FeatureMap | None = None

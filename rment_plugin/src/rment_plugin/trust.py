@@ -22,13 +22,18 @@ Two assumptions, both stated to the user:
    group (by number of demonstrations) is kept. A wrong group that is at
    least half of the data cannot be told from the expert by likelihood.
 
-The length rule (``length = "total"``): a demonstration is trusted when its
-held-out log-likelihood beats chance by more than ``evidence`` nats *in
-total* (``Σ_t log pi(a_t|s_t) + T log |A| > evidence``), so a few lucky steps
-of a short rollout are not evidence enough, while every long clean
-demonstration clears it by far. With ``length = "average"`` (the paper's
-per-demonstration average) the test is the average per step beating chance
-at all, and the fits weigh demonstrations equally whatever their length.
+The length rule (``length = "total"``, the default): every trusted
+transition weighs the same in the fits (a short demonstration counts for its
+few steps only), and a demonstration is trusted when its held-out
+log-likelihood beats chance by more than ``evidence`` nats *in total*
+(``Σ_t log pi(a_t|s_t) + T log |A| > evidence``). With ``evidence > 0`` a few
+lucky steps of a short rollout are not evidence enough; the default is 0
+(measured on the grid world's development seeds: its 8-step clean
+demonstrations of a stochastic expert carry only a few nats each, and 3
+nats dropped 12 of 30 clean ones on clean data, 0 nats none).
+With ``length = "average"`` (the paper's per-demonstration average) the
+test is the average per step beating chance, and the fits weigh
+demonstrations equally whatever their length.
 """
 
 from __future__ import annotations
@@ -62,7 +67,7 @@ class TrustSettings:
     """
 
     fit: FitSettings = FitSettings()
-    evidence: float = 3.0
+    evidence: float = 0.0
     split: bool = True
     split_evidence: float = 0.1
 
