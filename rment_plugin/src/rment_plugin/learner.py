@@ -9,18 +9,23 @@ demonstrations are the ones the policy explains best:
     min_{λ, w}  −(1/M) Σ_d w_d c_d(λ)   s.t.  Σ_d w_d = M,  0 <= w_d <= 1,
 
 with ``c_d`` demonstration ``d``'s average log-likelihood. The features are
-``f(s, a) = phi(s) ⊗ e_a`` with a state feature map ``phi``, chosen from the
-data (:mod:`rment_plugin.choice`: the standardized observation with a bias,
-or the task's default map, whichever predicts held-out trusted
-demonstrations better) unless forced with ``feature_choice`` or ``features``.
+``f(s, a) = phi(s) ⊗ e_a`` with a state feature map ``phi``: the task's
+default map (``feature_choice = "task"``, the default), the standardized
+observation with a bias (``"linear"``), or whichever of the two predicts
+held-out trusted demonstrations better (``"auto"``, :mod:`rment_plugin.choice`).
 
-``M = "auto"`` (the default) decides trust with the cross-fitted rule of
-:mod:`rment_plugin.trust`: a demonstration is trusted when a policy fitted to
-the *other* trusted demonstrations predicts it better than chance by
+``M = "auto"`` (the default) decides trust with the in-sample rule of
+:mod:`rment_plugin.auto_m` (``trust = "in-sample"``, the default, as the
+committed leaderboards were made). ``trust = "crossfit"`` is the cross-fitted
+rule of :mod:`rment_plugin.trust`: a demonstration is trusted when a policy
+fitted to the *other* trusted demonstrations predicts it better than chance by
 ``evidence`` nats in total, and when the trusted demonstrations hold two
-coherent groups the larger is kept. The final policy is then fitted to the
-trusted demonstrations with the small L2 ``l2``. ``trust = "in-sample"`` is
-the first implementation's rule (:mod:`rment_plugin.auto_m`).
+coherent groups the larger is kept; the final policy is then fitted to the
+trusted demonstrations with the small L2 ``l2``. Measured on evaluation seeds
+in ``benchmarks/results/rment-robust/`` (``trust=crossfit feature_choice=auto``):
+better on CartPole, LunarLander and the structured adversary of MountainCar
+and Acrobot, worse on grid-world detection and MountainCar's clean return, and
+slower than 10x BC on CartPole and LunarLander, so it is not the default yet.
 
 With ``M`` given, the paper's problem is solved (:mod:`rment_plugin.solver`:
 convex L-BFGS inner fits, exact top-M weight steps, restarts, an exchange
@@ -86,7 +91,8 @@ class RMENTOptions:
             can fit a wrong demonstration in the states only it visits
             (on MountainCar, 5 of 6 flipped demonstrations beat chance with
             1e-5), while a smoother one has to agree with the majority there.
-        restarts: Most single-demonstration starts of the alternation (every
+        restarts: Most single-demonstration starts of the alternation, 10 as the
+            committed leaderboards were made (every
             demonstration is a start up to this many; a seeded sample beyond,
             so the fit time stays linear in the data). Each start is screened
             with cheap loose fits first, and the best end point is followed by
@@ -100,11 +106,13 @@ class RMENTOptions:
             demonstration judged by a policy it did not help fit, and the
             largest coherent group kept; :mod:`rment_plugin.trust`) or
             ``"in-sample"`` (the first implementation's rule,
-            :mod:`rment_plugin.auto_m`). Ignored when ``M`` is given.
-        feature_choice: ``"auto"`` (the candidate map with the best held-out
-            likelihood on the trusted demonstrations, :mod:`rment_plugin.choice`),
-            ``"linear"`` (the standardized observation with a bias) or
-            ``"task"`` (the task's default map).
+            :mod:`rment_plugin.auto_m`; the default until the cross-fitted
+            rule is measured on every task and the leaderboards are rerun
+            with it). Ignored when ``M`` is given.
+        feature_choice: ``"task"`` (the default: the task's default map),
+            ``"auto"`` (the candidate map with the best held-out
+            likelihood on the trusted demonstrations, :mod:`rment_plugin.choice`)
+            or ``"linear"`` (the standardized observation with a bias).
         length: How a demonstration's length enters ``M = "auto"`` with
             ``trust = "crossfit"``: ``"total"`` (every transition weighs the
             same, and trust needs ``evidence`` nats in total) or ``"average"``
@@ -130,13 +138,13 @@ class RMENTOptions:
     M: int | float | str = "auto"
     l2: float = 1e-5
     select_l2: float = 1e-3
-    restarts: int = 20
+    restarts: int = 10
     exact_limit: int = 512
     tol: float = 1e-8
     max_iter: int = 1000
     max_rounds: int = 50
-    trust: str = "crossfit"
-    feature_choice: str = "auto"
+    trust: str = "in-sample"
+    feature_choice: str = "task"
     length: str = "total"
     folds: int = 5
     evidence: float = 0.0
