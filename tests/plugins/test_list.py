@@ -37,7 +37,7 @@ def test_a_second_bc_is_listed_twice_and_only_bc_fails(install, capsys) -> None:
         ("robust-il-harness", ["fake-b"]),
     ]
     others = {row["name"]: row for row in learners if row["name"] != "bc"}
-    assert sorted(others) == ["fem", "gtal", "rment"]
+    assert sorted(others) == ["bcnd", "fem", "gtal", "ileed", "rment", "rpil"]
     assert not any("error" in row for row in others.values())
 
     assert plugins.make_learner("rment").options is not None

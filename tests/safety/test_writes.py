@@ -183,7 +183,7 @@ def test_an_interrupted_write_leaves_a_marker_listing_every_file_it_made(
     suite_rows, tmp_path, monkeypatch
 ) -> None:
     out = tmp_path / "board"
-    files = report.render(suite_rows)
+    files = report.render(suite_rows, reference_learner="rment")
     calls = []
     real = report._write_atomically
 
