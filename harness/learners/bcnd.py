@@ -38,11 +38,14 @@ import numpy as np
 import torch
 
 from harness.learner import FitResult, Learner
-from harness.learners.policies import SoftmaxPolicy, Standardization
-from harness.learners.tanh_ensemble import TanhEnsemble, member_batches, torch_generator
+from harness.learners.policies import SoftmaxPolicy
+from harness.learners.tanh_ensemble import (
+    TanhEnsemble,
+    member_batches,
+    standardized_pairs,
+    torch_generator,
+)
 from harness.learners.transitions import (
-    demo_transitions,
-    encode_observations,
     require_supported_spaces,
 )
 from harness.policy import Policy
@@ -112,14 +115,7 @@ class BCND(Learner):
         opts = self.options
         n_actions = require_supported_spaces(task, "BCND")
         rng = np.random.default_rng(seed)
-        observations, actions = demo_transitions(demos, task, subsample=1, rng=rng)
-        standardization = Standardization.fit(observations, task.observation_space)
-        x = torch.as_tensor(
-            standardization(encode_observations(observations, task.observation_space)),
-            dtype=torch.float32,
-        )
-        acts = torch.as_tensor(actions)
-        demo_of_step = np.repeat(np.arange(len(demos)), [len(t.acts) for t in demos])
+        standardization, x, acts, demo_of_step = standardized_pairs(demos, task, rng)
         steps = np.bincount(demo_of_step, minlength=len(demos))
         generator = torch_generator(seed)
         k = opts.n_policies
@@ -128,14 +124,14 @@ class BCND(Learner):
             sums = np.bincount(demo_of_step, weights=values.numpy(), minlength=len(demos))
             return (sums / steps).tolist()
 
-        reward = torch.ones(len(actions))
+        reward = torch.ones(len(acts))
         round_weights = []
         for _ in range(opts.n_rounds):
             round_weights.append(per_demo_mean(reward))
             ensemble = TanhEnsemble(k, x.shape[1], opts.hidden_sizes, n_actions, generator)
             optimizer = torch.optim.Adam(ensemble.parameters(), lr=opts.learning_rate)
             for _ in range(opts.n_batches):
-                idx = torch.as_tensor(member_batches(len(actions), k, opts.batch_size, rng))
+                idx = torch.as_tensor(member_batches(len(acts), k, opts.batch_size, rng))
                 log_probs = torch.log_softmax(ensemble(x[idx]), dim=-1)
                 log_pi = log_probs.gather(-1, acts[idx].unsqueeze(-1)).squeeze(-1)
                 # Sum over members of each member's mean weighted loss.

@@ -42,16 +42,15 @@ import numpy as np
 import torch
 
 from harness.learner import FitResult, Learner
-from harness.learners.policies import SoftmaxPolicy, Standardization
+from harness.learners.policies import SoftmaxPolicy
 from harness.learners.tanh_ensemble import (
     TanhEnsemble,
     log_complement,
     member_batches,
+    standardized_pairs,
     torch_generator,
 )
 from harness.learners.transitions import (
-    demo_transitions,
-    encode_observations,
     require_supported_spaces,
 )
 from harness.task import Task
@@ -165,14 +164,7 @@ class ILEED(Learner):
         if n_actions < 2:
             raise ValueError("ILEED needs at least two actions (its noise model picks another).")
         rng = np.random.default_rng(seed)
-        observations, actions = demo_transitions(demos, task, subsample=1, rng=rng)
-        standardization = Standardization.fit(observations, task.observation_space)
-        x = torch.as_tensor(
-            standardization(encode_observations(observations, task.observation_space)),
-            dtype=torch.float32,
-        )
-        acts = torch.as_tensor(actions)
-        demo_of_step = np.repeat(np.arange(len(demos)), [len(t.acts) for t in demos])
+        standardization, x, acts, demo_of_step = standardized_pairs(demos, task, rng)
         demonstrator_of_demo, n_demonstrators, named = demonstrator_ids(demos)
         who = torch.as_tensor(demonstrator_of_demo[demo_of_step])
 
@@ -197,7 +189,7 @@ class ILEED(Learner):
             )
 
         for _ in range(opts.n_batches):
-            idx = torch.as_tensor(member_batches(len(actions), k, opts.batch_size, rng))
+            idx = torch.as_tensor(member_batches(len(acts), k, opts.batch_size, rng))
             # Sum over restarts of each restart's mean loss: K independent fits.
             loss = -evaluate(idx)[0].mean(dim=1).sum()
             network_optimizer.zero_grad()
@@ -207,7 +199,7 @@ class ILEED(Learner):
             omega_optimizer.step()
 
         with torch.no_grad():
-            every = torch.arange(len(actions)).expand(k, len(actions))
+            every = torch.arange(len(acts)).expand(k, len(acts))
             pair_log_likelihood, sigma = evaluate(every)
         final_losses = (-pair_log_likelihood.mean(dim=1)).numpy().astype(np.float64)
         best = int(np.argmin(final_losses))

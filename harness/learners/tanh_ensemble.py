@@ -17,10 +17,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 from torch import nn
+
+from harness.learners.policies import Standardization
+from harness.learners.transitions import demo_transitions, encode_observations
+
+if TYPE_CHECKING:
+    from imitation.data.types import Trajectory
+
+    from harness.task import Task
 
 #: Gains of stable-baselines3's orthogonal initialization of an actor.
 HIDDEN_GAIN = math.sqrt(2.0)
@@ -113,3 +122,24 @@ def torch_generator(seed: int) -> torch.Generator:
     generator = torch.Generator()
     generator.manual_seed(seed)
     return generator
+
+
+def standardized_pairs(
+    demos: Sequence[Trajectory], task: Task, rng: np.random.Generator
+) -> tuple[Standardization, torch.Tensor, torch.Tensor, np.ndarray]:
+    """Return every demonstrated pair as the networks see it.
+
+    Returns:
+        The standardization (fitted on the demonstrations, as BC's), the
+        standardized encoded observations ``(N, d)`` float32, the actions
+        ``(N,)``, and the index of the demonstration of each pair ``(N,)``.
+
+    """
+    observations, actions = demo_transitions(demos, task, subsample=1, rng=rng)
+    standardization = Standardization.fit(observations, task.observation_space)
+    x = torch.as_tensor(
+        standardization(encode_observations(observations, task.observation_space)),
+        dtype=torch.float32,
+    )
+    demo_of_step = np.repeat(np.arange(len(demos)), [len(t.acts) for t in demos])
+    return standardization, x, torch.as_tensor(actions), demo_of_step
