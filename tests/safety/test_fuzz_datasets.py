@@ -161,10 +161,14 @@ def test_any_damage_is_a_dataset_error_or_a_valid_dataset(template, changes, reh
             _rehash(root)
         try:
             loaded = demos.load(root)
+            # A dataset of a registered environment is then opened for it, as `harness
+            # fit` does, which also checks its steps against the environment's spaces.
+            spec = plugins.get_env(loaded.env) if loaded.env in plugins.envs.names() else None
+            if spec is not None:
+                loaded = demos.load(root, spec)
         except DatasetError:
             return
         # Whatever loads is a dataset that passes every check.
-        spec = plugins.get_env(loaded.env) if loaded.env in plugins.envs.names() else None
         demos.validate(loaded.trajectories, root, spec)
         assert loaded.corrupted.dtype == bool and loaded.corrupted.shape == (len(loaded),)
         assert len(loaded.sources) == len(loaded) and all(
