@@ -28,9 +28,9 @@ def test_quick_is_two_envs_four_learners_three_levels_two_seeds() -> None:
 
 def test_paper_is_the_papers_grid() -> None:
     jobs = load_suite("paper").jobs()
-    assert len(jobs) == 1425
+    assert len(jobs) == 2280
     assert {j.env for j in jobs} == {"gridworld", "mountaincar", "acrobot"}
-    assert {j.learner for j in jobs} == {"rment", "bc", "fem", "gtal"}
+    assert {j.learner for j in jobs} == {"rment", "bc", "fem", "gtal", "rpil", "ileed", "bcnd"}
     # RM-ENT as shipped (M from the data) and as the paper runs it (M given).
     rment = {j.label: dict(j.learner_options) for j in jobs if j.learner == "rment"}
     assert rment == {"rment": {}, "rment-m10": {"M": 10}}
@@ -49,6 +49,7 @@ def test_every_job_of_a_suite_is_distinct(suite) -> None:
 
 def test_full_extends_paper() -> None:
     paper, full = load_suite("paper").jobs(), load_suite("full").jobs()
+    assert {j.label for j in full} == {j.label for j in paper}
     assert {j.env for j in full} >= {j.env for j in paper} | {"cartpole", "lunarlander"}
     assert {j.corruption for j in full} >= {j.corruption for j in paper} | {
         "random-label",
