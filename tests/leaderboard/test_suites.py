@@ -13,10 +13,10 @@ def _shares(jobs) -> list[float]:
     return sorted({round(job.share, 4) for job in jobs})
 
 
-def test_quick_is_two_envs_four_learners_three_levels_two_seeds() -> None:
+def test_quick_is_two_envs_seven_learners_three_levels_two_seeds() -> None:
     jobs = load_suite("quick").jobs()
-    assert len(jobs) == 80
-    assert Counter(j.env for j in jobs) == {"gridworld": 40, "mountaincar": 40}
+    assert len(jobs) == 140
+    assert Counter(j.env for j in jobs) == {"gridworld": 70, "mountaincar": 70}
     assert set(Counter(j.learner for j in jobs).values()) == {20}
     assert {j.corruption for j in jobs} == {"none", "action-flip", "random"}
     # Shares 0 and 0.5 are measured, so every robustness score is defined.
