@@ -14,6 +14,15 @@ seed, the evaluation episodes and the step budget), so rerunning a sweep skips
 the jobs already in the store and editing one setting reruns only the jobs it
 changes. Options given as strings (``--opt fem.lr=1e-3``) are converted to the
 option types first, so they key the same as the TOML value ``lr = 0.001``.
+
+A suite with ``control = true`` also gets, per environment, learner and seed,
+one *control* job: the learner fitted on demonstrations that carry no
+information about the task, ``control_rollouts`` rollouts of the uniform random
+policy and no clean demonstration. It is an ordinary job of the ``random``
+corruption (:data:`CONTROL_CORRUPTION`) with ``n_clean = 0``, so its key and its
+row need no field that other jobs lack, and since a suite's ``n_clean`` is at
+least 1, ``n_clean = 0`` marks a control (:func:`is_control`). Its rollouts are
+the ones the ``random`` corruption adds at the same seed and count.
 """
 
 from __future__ import annotations
@@ -28,6 +37,8 @@ from harness.options import OptionError, build_options, options_as_dict
 
 #: Corruption name of the jobs without corrupted demonstrations (the zero level).
 NO_CORRUPTION = "none"
+#: Corruption whose rollouts make a control job's demonstrations.
+CONTROL_CORRUPTION = "random"
 #: Added to a job's seed to seed evaluation, so evaluation episodes do not
 #: start where the demonstrations did.
 EVAL_SEED_OFFSET = 10_000
@@ -35,6 +46,11 @@ EVAL_SEED_OFFSET = 10_000
 
 class SpecError(ValueError):
     """A suite file or flag that does not describe a valid sweep."""
+
+
+def is_control(corruption: str, n_clean: int) -> bool:
+    """Whether a job (or its row) is an information-free control: random rollouts, no clean one."""
+    return n_clean == 0 and corruption == CONTROL_CORRUPTION
 
 
 @dataclass(frozen=True)
@@ -103,8 +119,15 @@ class Job:
         """Seed of the evaluation episodes."""
         return self.seed + EVAL_SEED_OFFSET
 
+    @property
+    def is_control(self) -> bool:
+        """Whether this is an information-free control job (see the module docstring)."""
+        return is_control(self.corruption, self.n_clean)
+
     def describe(self) -> str:
         """Return a short human description, e.g. ``gridworld fem action-flip 2+10 seed 0``."""
+        if self.is_control:
+            return f"{self.env} {self.label} control ({self.n_corrupted} random) seed {self.seed}"
         return (
             f"{self.env} {self.label} {self.corruption} "
             f"{self.n_corrupted}+{self.n_clean} seed {self.seed}"
@@ -123,6 +146,8 @@ class Grid:
     seeds: tuple[int, ...]
     eval_episodes: int
     env_step_budget: int
+    control: bool
+    control_rollouts: int
 
 
 def expand_jobs(
@@ -194,6 +219,25 @@ def _cell_jobs(suite: str, env: str, grid: Grid, seed: int, source: str) -> Iter
                         eval_episodes=grid.eval_episodes,
                         env_step_budget=grid.env_step_budget,
                     )
+    if not grid.control:
+        return
+    owner = f"corruption '{CONTROL_CORRUPTION}' (the control)"
+    control_options = _canonical(plugins.corruptions, CONTROL_CORRUPTION, {}, owner, source)
+    for entry, options in learners:
+        yield Job(
+            suite=suite,
+            env=env,
+            label=entry.label,
+            learner=entry.learner,
+            learner_options=options,
+            corruption=CONTROL_CORRUPTION,
+            corruption_options=control_options,
+            n_clean=0,
+            n_corrupted=grid.control_rollouts,
+            seed=seed,
+            eval_episodes=grid.eval_episodes,
+            env_step_budget=grid.env_step_budget,
+        )
 
 
 def _check(call: Any, source: str) -> Any:

@@ -19,6 +19,10 @@ given by path. Every key except ``name`` and ``envs`` is optional::
     job_timeout = 600                 # seconds; a job running longer is recorded failed
     reference = "rment"               # learner the leaderboard compares with the others
                                       # (default: the first learner's registry name)
+    control = false                   # true: also fit every learner, per env and seed, on
+                                      # random-policy rollouts alone (the information-free
+                                      # control: n_clean = 0, corruption `random`)
+    control_rollouts = 10             # random rollouts of a control job
 
     # One table per learner; the table name is its label (column `label`).
     # `learner` is the registry name and defaults to the label; every other
@@ -33,14 +37,21 @@ given by path. Every key except ``name`` and ``envs`` is optional::
     p = 0.3
 
     # Per-environment overrides of any grid key above: corruptions, n_clean,
-    # n_corrupted, seeds, eval_episodes, env_step_budget, corruption_options
-    # (merged key by key) and learners (a list of labels defined above).
+    # n_corrupted, seeds, eval_episodes, env_step_budget, control,
+    # control_rollouts, corruption_options (merged key by key) and learners
+    # (a list of labels defined above).
     [env_settings.cartpole]
     env_step_budget = 100000
     learners = ["fem"]
 
 ``learners`` may also be a plain list of registry names
 (``learners = ["bc", "fem"]``), each with default options.
+
+With ``control = true`` the leaderboard shows each learner's control score and,
+for every cell, its "value from demonstrations" (the cell's score minus the
+learner's control score on that environment): the part of a score that the
+demonstrations earned rather than the task gave away. Without it a suite's jobs
+and their keys are exactly those of a suite that never had the key.
 
 How a parsed suite becomes jobs, and what a job's key is, is in
 :mod:`harness.sweep.jobs`; shipped suites are found by :mod:`harness.sweep.suites`.
@@ -65,6 +76,8 @@ _GRID_DEFAULTS: dict[str, Any] = {
     "eval_episodes": 50,
     "env_step_budget": 0,
     "corruption_options": {},
+    "control": False,
+    "control_rollouts": 10,
 }
 _TOP_ONLY = {
     "name",
@@ -185,6 +198,12 @@ def _positive_int(value: Any, key: str, where: str, *, minimum: int) -> int:
     return value
 
 
+def _boolean(value: Any, key: str, where: str) -> bool:
+    if not isinstance(value, bool):
+        raise SpecError(f"{where}: '{key}' must be true or false, got {value!r}.")
+    return value
+
+
 def _names(value: Any, key: str, where: str) -> tuple[str, ...]:
     if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
         raise SpecError(f"{where}: '{key}' must be a list of names, got {value!r}.")
@@ -228,6 +247,10 @@ def _parse_grid(raw: Mapping[str, Any], learners: tuple[LearnerEntry, ...], wher
         eval_episodes=_positive_int(settings["eval_episodes"], "eval_episodes", where, minimum=1),
         env_step_budget=_positive_int(
             settings["env_step_budget"], "env_step_budget", where, minimum=0
+        ),
+        control=_boolean(settings["control"], "control", where),
+        control_rollouts=_positive_int(
+            settings["control_rollouts"], "control_rollouts", where, minimum=1
         ),
     )
     if not grid.corruptions and any(n > 0 for n in grid.n_corrupted):

@@ -13,10 +13,16 @@ from __future__ import annotations
 import importlib
 import time
 import traceback
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
+from harness.dataset import Demonstrations
 from harness.sweep.jobs import Job
 from harness.sweep.row import failed_row, now, plugin_versions, spec_columns, to_json
+
+if TYPE_CHECKING:
+    from harness.envs.spec import EnvSpec
 
 #: Modules every job imports; workers import them before their first job, so
 #: that the import time counts neither toward a job's timeout nor its timings.
@@ -70,7 +76,11 @@ def _execute(job: Job, timings: dict[str, float]) -> dict[str, Any]:
 
     clock = time.perf_counter()
     spec = plugins.get_env(job.env)
-    demos = generate(spec, job.n_clean, seed=job.seed)
+    if job.n_clean:
+        demos = generate(spec, job.n_clean, seed=job.seed)
+    else:
+        # A control job: the corruption's rollouts will be all its demonstrations.
+        demos = _no_demonstrations(spec, job.seed)
     clock = _timed(timings, "demos", clock)
     if job.n_corrupted:
         corruption = plugins.make_corruption(job.corruption, dict(job.corruption_options))
@@ -102,3 +112,18 @@ def _execute(job: Job, timings: dict[str, float]) -> dict[str, Any]:
         traceback=None,
     )
     return row
+
+
+def _no_demonstrations(spec: EnvSpec, seed: int) -> Demonstrations:
+    """Return an empty dataset of ``spec`` that a corruption can add rollouts to.
+
+    A multi-agent dataset carries its team layout (here of zero joint
+    episodes), which the joint corruption extends.
+    """
+    from harness.multiagent.sharing import TEAM_KEY, TeamLayout
+    from harness.multiagent.spec import MultiAgentEnvSpec
+
+    info = {}
+    if isinstance(spec, MultiAgentEnvSpec):
+        info[TEAM_KEY] = TeamLayout.regular(spec.agents, 0).to_info()
+    return Demonstrations((), np.zeros(0, dtype=bool), spec.name, seed, info=info)

@@ -17,7 +17,7 @@ examples:
   harness run --suite quick
   harness run --suite my-suite.toml --store results/mine.sqlite --workers 2
   harness run --envs gridworld --learners rment,bc --corruptions action-flip \\
-      --levels 0,2,4 --seeds 0-4 --opt rment.M=auto
+      --levels 0,2,4 --seeds 0-4 --opt rment.M=auto --control
   harness run --suite paper --executor ray --ray-address auto --job-timeout 1800
 
 Running the same command again skips the jobs already in the store.
@@ -59,6 +59,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     what.add_argument("--seeds", type=_integers, help="seeds: 0,1,2 or 0-9")
     what.add_argument("--eval-episodes", type=int, help="evaluation episodes per job")
     what.add_argument("--env-step-budget", type=int, help="environment steps a learner may take")
+    what.add_argument(
+        "--control",
+        action=argparse.BooleanOptionalAction,
+        help="also fit every learner on random-policy rollouts alone (the information-free "
+        "control), per env and seed; --no-control drops a suite's controls",
+    )
+    what.add_argument(
+        "--control-rollouts", type=integer(1), help="random rollouts of a control job (default 10)"
+    )
     what.add_argument(
         "--opt",
         action="append",
@@ -132,6 +141,8 @@ def build_spec(args: argparse.Namespace) -> Any:
         seeds=args.seeds,
         eval_episodes=args.eval_episodes,
         env_step_budget=args.env_step_budget,
+        control=args.control,
+        control_rollouts=args.control_rollouts,
     )
     if corruption_options:
         merged = {k: dict(v) for k, v in spec.raw.get("corruption_options", {}).items()}
