@@ -11,6 +11,13 @@ the levels, detection metrics if it weights demonstrations, and, for the
 reference learner (a suite key, or ``--reference``), its probability of
 improvement over each other learner.
 
+Rows of information-free controls (:func:`harness.sweep.jobs.is_control`: a
+learner fitted on random rollouts alone) are on no board of their own. Each
+learner's control on an environment is a :class:`Control`, and every board of
+that environment also shows, per cell, the *value from demonstrations*: the
+cell's IQM minus the learner's control IQM, and likewise the robustness score
+minus it. Rows without controls give boards without these numbers.
+
 Every bootstrap is seeded from the names of what it measures (environment,
 corruption, learner, level), so the same rows give the same numbers, and
 adding a learner to a suite leaves the other learners' intervals unchanged.
@@ -135,6 +142,10 @@ class Board:
         scores: Robustness score with its interval, by learner.
         detection: Detection cells of the weighting learners, in learner then level order.
         improvements: Probability of improvement of the reference learner over each other.
+        controls: The environment's control cell of each learner on the board that has one.
+        values: Value from demonstrations by ``(learner, level)``: the cell's IQM minus
+            the learner's control IQM, with its interval (only where both are defined).
+        value_scores: Robustness score minus the control IQM, by learner (where both exist).
 
     """
 
@@ -148,6 +159,9 @@ class Board:
     scores: Mapping[str, Interval]
     detection: tuple[DetectionCell, ...]
     improvements: tuple[Improvement, ...]
+    controls: Mapping[str, Cell]
+    values: Mapping[tuple[str, Level], Interval]
+    value_scores: Mapping[str, Interval]
 
     @property
     def best(self) -> str | None:
@@ -156,6 +170,21 @@ class Board:
         if first is None or math.isnan(self.scores[first].value):
             return None
         return first
+
+
+@dataclass(frozen=True)
+class Control:
+    """A learner's information-free control on one environment: fitted on random rollouts alone.
+
+    Attributes:
+        env: Environment name.
+        cell: Its cell (level: 0 clean plus the random rollouts): IQM normalized
+            return over seeds with its 95% interval, N and raw return.
+
+    """
+
+    env: str
+    cell: Cell
 
 
 @dataclass(frozen=True)
@@ -233,7 +262,8 @@ class Leaderboard:
     Attributes:
         suite: Suite name.
         boards: Boards by environment, corruption and number of clean demonstrations.
-        costs: Costs by environment and learner.
+        controls: The controls by environment and learner (empty without control rows).
+        costs: Costs by environment and learner (control jobs included).
         learners: The learner labels, sorted.
         references: Normalization references by environment.
         versions: Versions recorded in the rows, by package (several if runs differed).
@@ -247,6 +277,7 @@ class Leaderboard:
 
     suite: str
     boards: tuple[Board, ...]
+    controls: tuple[Control, ...]
     costs: tuple[Cost, ...]
     learners: tuple[LearnerInfo, ...]
     references: tuple[Reference, ...]
@@ -318,6 +349,7 @@ def _board(
     n_clean: int,
     runs: Sequence[Run],
     *,
+    controls: Mapping[str, tuple[Cell, np.ndarray]],
     reference_learner: str,
     reps: int,
 ) -> Board:
@@ -329,20 +361,34 @@ def _board(
     labels = sorted({label for label, _ in by_cell})
     cells = {k: _cell(key, k[0], k[1], v, reps) for k, v in sorted(by_cell.items())}
     scores: dict[str, Interval] = {}
+    value_scores: dict[str, Interval] = {}
     for label in labels:
         curve = [cells[(label, lv)] for lv in levels if (label, lv) in cells]
         curve = [cell for cell in curve if not math.isnan(cell.normalized.value)]
         strata = [_normalized(by_cell[(label, c.level)]) for c in curve]
+        shares = [c.level.share for c in curve]
         scores[label] = (
             stats.robustness_score(
-                [c.level.share for c in curve],
-                strata,
-                seed=bootstrap_seed(*key, label, "robustness"),
-                reps=reps,
+                shares, strata, seed=bootstrap_seed(*key, label, "robustness"), reps=reps
             )
             if curve
             else NAN_INTERVAL
         )
+        control = controls.get(label)
+        if control is not None and len(control[1]) and not math.isnan(scores[label].value):
+            value_scores[label] = stats.robustness_gain(
+                shares, strata, control[1], seed=bootstrap_seed(*key, label, "value"), reps=reps
+            )
+    values = {
+        (label, level): stats.iqm_difference(
+            _normalized(by_cell[(label, level)]),
+            controls[label][1],
+            seed=bootstrap_seed(*key, label, level.n_clean, level.n_corrupted, "value"),
+            reps=reps,
+        )
+        for (label, level), cell in cells.items()
+        if label in controls and len(controls[label][1]) and not math.isnan(cell.normalized.value)
+    }
     weighting = [label for label in labels if any(r.weighted for r in runs if r.label == label)]
     detection = tuple(
         _detection(label, lv, by_cell[(label, lv)])
@@ -382,7 +428,24 @@ def _board(
         scores=scores,
         detection=detection,
         improvements=tuple(improvements),
+        controls={label: controls[label][0] for label in labels if label in controls},
+        values=values,
+        value_scores=value_scores,
     )
+
+
+def _controls(runs: Sequence[Run], reps: int) -> dict[tuple[str, str], tuple[Cell, np.ndarray]]:
+    """Each learner's control cell and normalized returns, by ``(env, label)``."""
+    groups: dict[tuple[str, str], list[Run]] = {}
+    for run in runs:
+        groups.setdefault((run.env, run.label), []).append(run)
+    controls = {}
+    for (env, label), group in sorted(groups.items()):
+        # _one_setting has checked that all controls of a label have one level.
+        level = Level(0, group[0].n_corrupted)
+        cell = _cell((env, "control"), label, level, group, reps)
+        controls[(env, label)] = (cell, _normalized(group))
+    return controls
 
 
 def _costs(runs: Sequence[Run]) -> tuple[Cost, ...]:
@@ -475,6 +538,8 @@ def _one_setting(runs: Sequence[Run]) -> None:
             label.setdefault("eval_episodes", set()).add(str(run.episodes))
         if run.env_step_budget is not None:
             label.setdefault("env_step_budget", set()).add(str(run.env_step_budget))
+        if run.is_control:
+            label.setdefault("control_rollouts", set()).add(str(run.n_corrupted))
         if run.corruption != NO_CORRUPTION:
             corruption = groups.setdefault(("corruption", run.env, run.corruption), {})
             corruption.setdefault("corruption_options", set()).add(
@@ -520,9 +585,11 @@ def aggregate(
         )
     runs = sorted(runs, key=lambda r: r.job_key)
     _one_setting(runs)
+    controls = _controls([r for r in runs if r.is_control], reps)
     boards = []
     for env in sorted({r.env for r in runs}):
-        env_runs = [r for r in runs if r.env == env]
+        env_runs = [r for r in runs if r.env == env and not r.is_control]
+        env_controls = {label: c for (e, label), c in controls.items() if e == env}
         corruptions = sorted({r.corruption for r in env_runs} - {NO_CORRUPTION})
         for corruption in corruptions or [NO_CORRUPTION]:
             for n_clean in sorted({r.n_clean for r in env_runs if r.corruption == corruption}):
@@ -541,6 +608,7 @@ def aggregate(
                         corruption,
                         n_clean,
                         members,
+                        controls=env_controls,
                         reference_learner=reference_learner,
                         reps=reps,
                     )
@@ -553,6 +621,7 @@ def aggregate(
     return Leaderboard(
         suite=suites[0],
         boards=tuple(boards),
+        controls=tuple(Control(env, cell) for (env, _), (cell, _) in controls.items()),
         costs=_costs(runs),
         learners=_learners(runs),
         references=references,

@@ -2,8 +2,9 @@
 
 One figure per board: the IQM normalized return of each learner against the
 share of corrupted demonstrations, a line with a 95% confidence band per
-learner, the expert (1) and random (0) levels marked. Rendering uses
-matplotlib's Agg renderer (a bare :class:`~matplotlib.figure.Figure`, never
+learner, the expert (1) and random (0) levels marked, and, where the rows
+have them, each learner's information-free control as a dotted line in its
+color. Rendering uses matplotlib's Agg renderer (a bare :class:`~matplotlib.figure.Figure`, never
 pyplot, so no display or global figure state is involved) with the
 ``Software`` PNG key removed, so the same numbers give byte-identical files
 (PNG output has no timestamp otherwise).
@@ -70,6 +71,12 @@ def board_figure(board: Board, colors: dict[str, tuple[float, float, float, floa
         lows.append(min(low))
         highs.append(max(high))
         drawn = True
+        control = board.controls.get(label)
+        if control is not None and not math.isnan(control.normalized.value):
+            # The learner's score without information: what the curve must stay above.
+            axes.axhline(control.normalized.value, color=color, linestyle=":", linewidth=1.2)
+            lows.append(control.normalized.value)
+            highs.append(control.normalized.value)
     right = max(shares, default=0.0)
     if right > SHARE_RANGE[1]:
         # Mark where the robustness score stops integrating.

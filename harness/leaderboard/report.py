@@ -8,12 +8,14 @@ it regenerates every file byte for byte.
 Layout::
 
     README.md          summary, setup (normalization, budgets, versions), links
-    boards/*.md        per environment and corruption: returns, detection, improvement
+    boards/*.md        per environment and corruption: returns, value from demonstrations
+                       (with controls), detection, improvement
     plots/*.png        per environment and corruption: normalized return vs share
     detection.md       detection metrics of the learners that weight demonstrations
     improvement.md     probability of improvement of RM-ENT over each baseline
     cost.md            fit seconds and environment steps
     cells.csv  scores.csv  detection.csv  improvement.csv  cost.csv  leaderboard.json
+    controls.csv  value.csv        only when the rows have information-free controls
     rows.csv           the raw rows
     .harness-leaderboard          marker: the files this directory's leaderboard wrote
 
@@ -71,6 +73,30 @@ _IMPROVEMENT = (
 )
 
 
+_VALUE = (
+    "The control is the learner fitted on random-policy rollouts alone (no clean "
+    "demonstration), IQM over its seeds with the 95% interval and N. The other columns are "
+    "the value from demonstrations: the learner's robustness score, and its IQM in each cell "
+    "of the table above, minus its control IQM on this environment; the interval resamples "
+    "the cell's seeds and the control's seeds independently. The plot marks each control "
+    "with a dotted line in the learner's color."
+)
+
+
+def _control_text(leaderboard: Leaderboard) -> str:
+    counts = sorted({c.cell.level.n_corrupted for c in leaderboard.controls})
+    rollouts = " or ".join(str(n) for n in counts)
+    return (
+        f"Each learner's control is the same learner fitted, per environment and seed, on "
+        f"{rollouts} rollouts of the uniformly random policy and no clean demonstration, "
+        "demonstrations that carry no information about the task, so what it scores there "
+        "the task itself gives away (an episode that ends at the goal rewards a learner that "
+        "merely ends it sooner). The value from demonstrations is a score minus the learner's "
+        "own control IQM on that environment, the part of the score the demonstrations "
+        "earned; each board shows it beside its returns."
+    )
+
+
 def _link(text: str, target: str) -> str:
     return f"[{text}]({target})"
 
@@ -90,6 +116,8 @@ def _board_markdown(board: Board, slug: str, reference: str) -> str:
         f"![{tables.board_title(board)}](../plots/{slug}.png)",
         "",
     ]
+    if board.controls:
+        parts += ["## Value from demonstrations", "", _VALUE, "", tables.value_markdown(board)]
     if board.detection:
         parts += ["## Detection", "", tables.detection_markdown(board)]
     if board.improvements:
@@ -151,6 +179,14 @@ def _setup_markdown(leaderboard: Leaderboard) -> str:
             f"- Environment-step budget of interactive learners: {budget_text} "
             "(steps actually used: [cost.md](cost.md)).",
             f"- Rows: {leaderboard.runs}, of which {leaderboard.failed} failed.",
+            *(
+                [
+                    f"- Controls: {len(leaderboard.controls)} learner-environment pairs, each "
+                    "fitted on random rollouts alone ([controls.csv](controls.csv))."
+                ]
+                if leaderboard.controls
+                else []
+            ),
             "",
             f"Normalized return = {tables.NORMALIZATION}, with the reference returns the "
             "rows were scored with (recovered from their raw and normalized returns):",
@@ -191,6 +227,16 @@ def _readme(leaderboard: Leaderboard, slugs: list[str], reference: str, flags: s
         f"Best learner per environment and corruption by robustness score. {_ROBUSTNESS}",
         "",
         tables.summary_markdown(leaderboard, board_links),
+    ]
+    if leaderboard.controls:
+        lines += [
+            "## Information-free controls",
+            "",
+            _control_text(leaderboard),
+            "",
+            tables.controls_markdown(leaderboard),
+        ]
+    lines += [
         "## Tables and plots",
         "",
     ]
@@ -203,7 +249,7 @@ def _readme(leaderboard: Leaderboard, slugs: list[str], reference: str, flags: s
         f"- {_link(f'Probability of improvement of {reference}', 'improvement.md')}",
         f"- {_link('Cost: fit seconds and environment steps', 'cost.md')}",
     ]
-    data = [*tables.CSV_FILES, "leaderboard.json", ROWS_FILE]
+    data = [*tables.csv_files(leaderboard), "leaderboard.json", ROWS_FILE]
     lines += [
         "- Data: " + ", ".join(_link(name, name) for name in data),
         "",
@@ -279,7 +325,7 @@ def render(
         "the successful runs of every level and corruption.",
         tables.cost_markdown(leaderboard),
     )
-    for name, (records, header) in tables.CSV_FILES.items():
+    for name, (records, header) in tables.csv_files(leaderboard).items():
         files[name] = tables.records_csv(records(leaderboard), header)
     files[MARKER_FILE] = _marker(sorted(files))
     return {

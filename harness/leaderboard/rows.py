@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.names import NAME_HINT, is_safe_name
+from harness.sweep.jobs import is_control
 from harness.sweep.row import COLUMN_NAMES, DOCUMENTED_COLUMNS, JSON_COLUMNS
 from harness.sweep.row import COLUMNS as STORE_COLUMNS
 
@@ -111,6 +112,11 @@ class Run:
     episodes: int
     env_step_budget: int | None
     cpu_seconds: float
+
+    @property
+    def is_control(self) -> bool:
+        """Whether the row is an information-free control (random rollouts, no clean one)."""
+        return is_control(self.corruption, self.n_clean)
 
 
 def _blank(value: Any) -> bool:

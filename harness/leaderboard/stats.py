@@ -14,7 +14,9 @@
   half, the Mann-Whitney U statistic divided by ``m * n``), averaged over tasks.
 
 The robustness score is this project's summary of a return-vs-corruption
-curve; see :func:`robustness_score`.
+curve; see :func:`robustness_score`. The value from demonstrations compares a
+score with the same learner's information-free control
+(:func:`iqm_difference`, :func:`robustness_gain`).
 
 Everything here is written with NumPy rather than depending on ``rliable``.
 rliable 1.2.0 does install beside this project's pins (numpy 1.26), but its
@@ -146,6 +148,30 @@ def iqm_interval(scores: np.ndarray, *, seed: int, reps: int = DEFAULT_REPS) -> 
     return stratified_bootstrap([scores], pooled_iqm, seed=seed, reps=reps)
 
 
+def iqm_difference(
+    x: np.ndarray, y: np.ndarray, *, seed: int, reps: int = DEFAULT_REPS
+) -> Interval:
+    """IQM of the runs ``x`` minus IQM of the runs ``y``, with its 95% bootstrap interval.
+
+    ``x`` and ``y`` are two experiments (a cell and the learner's control), so
+    their runs are resampled independently, each set within itself (two
+    strata, as rliable's ``StratifiedIndependentBootstrap`` does for the
+    probability of improvement).
+
+    Args:
+        x: Scores of the first set of runs, shape ``(m,)``.
+        y: Scores of the second, shape ``(n,)``.
+        seed: Seed of the resampling generator.
+        reps: Number of bootstrap resamples.
+
+    """
+
+    def statistic(resampled: Sequence[np.ndarray]) -> np.ndarray:
+        return iqm(resampled[0], axis=1) - iqm(resampled[1], axis=1)
+
+    return stratified_bootstrap([x, y], statistic, seed=seed, reps=reps)
+
+
 def area_under_curve(shares: np.ndarray, values: np.ndarray) -> np.ndarray | float:
     """Robustness score(s) of curve(s) sampled at ``shares``; see :func:`robustness_score`.
 
@@ -210,12 +236,50 @@ def robustness_score(
     shares_array = np.asarray(shares, dtype=np.float64)
 
     def statistic(resampled: Sequence[np.ndarray]) -> np.ndarray:
-        curve = np.stack([iqm(r, axis=1) for r in resampled], axis=1)
-        return np.atleast_1d(area_under_curve(shares_array, curve))
+        return _curve_area(shares_array, resampled)
 
     if np.isnan(area_under_curve(shares_array, np.zeros(len(shares_array)))):
         return NAN_INTERVAL
     return stratified_bootstrap(strata, statistic, seed=seed, reps=reps)
+
+
+def _curve_area(shares: np.ndarray, resampled: Sequence[np.ndarray]) -> np.ndarray:
+    """Robustness score of each resample of the per-share runs, shape ``(reps,)``."""
+    curve = np.stack([iqm(r, axis=1) for r in resampled], axis=1)
+    return np.atleast_1d(area_under_curve(shares, curve))
+
+
+def robustness_gain(
+    shares: Sequence[float],
+    strata: Sequence[np.ndarray],
+    control: np.ndarray,
+    *,
+    seed: int,
+    reps: int = DEFAULT_REPS,
+) -> Interval:
+    """Robustness score (:func:`robustness_score`) minus the IQM of the control runs, with its CI.
+
+    The score is the curve's mean height over shares 0 to 0.5, so this is the
+    mean over that range of the curve's height above the control: the part of
+    the score the demonstrations earned. The interval resamples the seeds
+    within every share and, independently, the control's runs.
+
+    Args:
+        shares: Increasing corruption shares, shape ``(L,)``.
+        strata: Normalized returns of the runs at each share.
+        control: Normalized returns of the learner's control runs.
+        seed: Seed of the resampling generator.
+        reps: Number of bootstrap resamples.
+
+    """
+    shares_array = np.asarray(shares, dtype=np.float64)
+
+    def statistic(resampled: Sequence[np.ndarray]) -> np.ndarray:
+        return _curve_area(shares_array, resampled[:-1]) - iqm(resampled[-1], axis=1)
+
+    if np.isnan(area_under_curve(shares_array, np.zeros(len(shares_array)))):
+        return NAN_INTERVAL
+    return stratified_bootstrap([*strata, control], statistic, seed=seed, reps=reps)
 
 
 def improvement_probability(x: np.ndarray, y: np.ndarray) -> np.ndarray | float:

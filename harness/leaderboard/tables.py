@@ -19,11 +19,12 @@ from typing import Any
 from harness.leaderboard.aggregate import (
     Board,
     Cell,
+    Control,
     Leaderboard,
     Level,
     options_text,
 )
-from harness.leaderboard.stats import SHARE_RANGE, Interval
+from harness.leaderboard.stats import NAN_INTERVAL, SHARE_RANGE, Interval
 
 #: Decimals kept in CSV and JSON.
 DIGITS = 6
@@ -122,6 +123,51 @@ def returns_markdown(board: Board) -> str:
         + [_cell_text(board.cells.get((label, level))) for level in board.levels]
         for label in board.learners
     ]
+    return markdown_table(header, rows)
+
+
+def value_markdown(board: Board) -> str:
+    """Return the board's value from demonstrations: each learner's control, then score minus it.
+
+    A row per learner with a control, in the order of the main table: its
+    control cell, its robustness score minus the control IQM, and per level
+    the cell's IQM minus the control IQM.
+    """
+    start, stop = SHARE_RANGE
+    header = ["learner", "control", f"robustness − control ({start:g}-{stop:g})"] + [
+        fmt_share(v) for v in board.levels
+    ]
+    rows = [
+        [
+            f"`{label}`",
+            _control_text(board.controls[label]),
+            fmt_interval(board.value_scores.get(label, NAN_INTERVAL)),
+        ]
+        + [fmt_interval(board.values.get((label, level), NAN_INTERVAL)) for level in board.levels]
+        for label in board.learners
+        if label in board.controls
+    ]
+    return markdown_table(header, rows)
+
+
+def _control_text(cell: Cell) -> str:
+    return f"{_cell_text(cell)}<br>{cell.level.n_corrupted} random, 0 clean"
+
+
+def controls_markdown(leaderboard: Leaderboard) -> str:
+    """Return every learner's control on every environment."""
+    rows = [
+        [
+            c.env,
+            f"`{c.cell.learner}`",
+            fmt_interval(c.cell.normalized),
+            str(c.cell.n) + (f" ({c.cell.failed} failed)" if c.cell.failed else ""),
+            str(c.cell.level.n_corrupted),
+            fmt_return(c.cell.mean_return),
+        ]
+        for c in leaderboard.controls
+    ]
+    header = ["env", "learner", "control IQM [95% CI]", "N", "random rollouts", "R"]
     return markdown_table(header, rows)
 
 
@@ -341,6 +387,63 @@ def cost_records(leaderboard: Leaderboard) -> list[dict[str, Any]]:
     ]
 
 
+def control_records(leaderboard: Leaderboard) -> list[dict[str, Any]]:
+    """Return a record per environment and learner: its control's IQM normalized return."""
+    return [_control_record(c) for c in leaderboard.controls]
+
+
+def _control_record(control: Control) -> dict[str, Any]:
+    cell = control.cell
+    return {
+        "env": control.env,
+        "learner": cell.learner,
+        "n_clean": cell.level.n_clean,
+        "n_corrupted": cell.level.n_corrupted,
+        "n": cell.n,
+        "failed": cell.failed,
+        "iqm": number(cell.normalized.value),
+        "ci_low": number(cell.normalized.low),
+        "ci_high": number(cell.normalized.high),
+        "mean_return": number(cell.mean_return),
+        "seeds": list(cell.seeds),
+    }
+
+
+def value_records(leaderboard: Leaderboard) -> list[dict[str, Any]]:
+    """Return the value from demonstrations per board and learner, then per level.
+
+    ``measure`` is ``"robustness"`` for the robustness score minus the control
+    IQM (its ``n_corrupted`` and ``share`` are empty) and ``"cell"`` for a
+    cell's IQM minus the control IQM.
+    """
+    records = []
+    for board in leaderboard.boards:
+        for label in board.learners:
+            if label not in board.controls:
+                continue
+            entries = [(None, board.value_scores.get(label, NAN_INTERVAL))] + [
+                (level, board.values[(label, level)])
+                for level in board.levels
+                if (label, level) in board.values
+            ]
+            for level, value in entries:
+                records.append(
+                    {
+                        "env": board.env,
+                        "corruption": board.corruption,
+                        "n_clean": board.n_clean,
+                        "n_corrupted": None if level is None else level.n_corrupted,
+                        "share": None if level is None else number(level.share),
+                        "learner": label,
+                        "measure": "robustness" if level is None else "cell",
+                        "value": number(value.value),
+                        "ci_low": number(value.low),
+                        "ci_high": number(value.high),
+                    }
+                )
+    return records
+
+
 def records_csv(records: Sequence[dict[str, Any]], header: Sequence[str]) -> str:
     """Return records as CSV with the given columns; lists become JSON text."""
     rows = [[json.dumps(r[k]) if isinstance(r[k], list) else r[k] for k in header] for r in records]
@@ -417,6 +520,47 @@ CSV_FILES = {
 }
 
 
+#: The CSV files of a leaderboard whose rows have controls (absent otherwise).
+CONTROL_CSV_FILES = {
+    "controls.csv": (
+        control_records,
+        (
+            "env",
+            "learner",
+            "n_clean",
+            "n_corrupted",
+            "n",
+            "failed",
+            "iqm",
+            "ci_low",
+            "ci_high",
+            "mean_return",
+            "seeds",
+        ),
+    ),
+    "value.csv": (
+        value_records,
+        (
+            "env",
+            "corruption",
+            "n_clean",
+            "n_corrupted",
+            "share",
+            "learner",
+            "measure",
+            "value",
+            "ci_low",
+            "ci_high",
+        ),
+    ),
+}
+
+
+def csv_files(leaderboard: Leaderboard) -> dict[str, tuple[Any, tuple[str, ...]]]:
+    """Return the CSV files this leaderboard has: :data:`CSV_FILES`, and the control ones."""
+    return {**CSV_FILES, **(CONTROL_CSV_FILES if leaderboard.controls else {})}
+
+
 def leaderboard_json(leaderboard: Leaderboard) -> str:
     """Return every aggregated number and the provenance facts as one JSON document."""
     document = {
@@ -461,6 +605,9 @@ def leaderboard_json(leaderboard: Leaderboard) -> str:
             }
             for board in leaderboard.boards
         ],
-        **{name[: -len(".csv")]: records(leaderboard) for name, (records, _) in CSV_FILES.items()},
+        **{
+            name[: -len(".csv")]: records(leaderboard)
+            for name, (records, _) in csv_files(leaderboard).items()
+        },
     }
     return json.dumps(document, indent=2, sort_keys=True, allow_nan=False) + "\n"
