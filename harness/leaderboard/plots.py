@@ -3,11 +3,11 @@
 One figure per board: the IQM normalized return of each learner against the
 share of corrupted demonstrations, a line with a 95% confidence band per
 learner, the expert (1) and random (0) levels marked, and, where the rows
-have them, each learner's information-free control as a dotted line in its
-color. Rendering uses matplotlib's Agg renderer (a bare :class:`~matplotlib.figure.Figure`, never
-pyplot, so no display or global figure state is involved) with the
-``Software`` PNG key removed, so the same numbers give byte-identical files
-(PNG output has no timestamp otherwise).
+have them, each learner's information-free control as a dash-dotted line in
+its color. Rendering uses matplotlib's Agg renderer (a bare
+:class:`~matplotlib.figure.Figure`, never pyplot, so no display or global
+figure state is involved) with the ``Software`` PNG key removed, so the same
+numbers give byte-identical files (PNG output has no timestamp otherwise).
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ def board_figure(board: Board, colors: dict[str, tuple[float, float, float, floa
         control = board.controls.get(label)
         if control is not None and not math.isnan(control.normalized.value):
             # The learner's score without information: what the curve must stay above.
-            axes.axhline(control.normalized.value, color=color, linestyle=":", linewidth=1.2)
+            axes.axhline(control.normalized.value, color=color, linestyle="-.", linewidth=1.2)
             lows.append(control.normalized.value)
             highs.append(control.normalized.value)
     right = max(shares, default=0.0)

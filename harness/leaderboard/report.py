@@ -79,7 +79,7 @@ _VALUE = (
     "the value from demonstrations: the learner's robustness score, and its IQM in each cell "
     "of the table above, minus its control IQM on this environment; the interval resamples "
     "the cell's seeds and the control's seeds independently. The plot marks each control "
-    "with a dotted line in the learner's color."
+    "with a dash-dotted line in the learner's color."
 )
 
 
