@@ -6,8 +6,10 @@ the middle three. Normalized returns map to raw ones as -200 + 100 x.
 
 from __future__ import annotations
 
+import math
 import re
 
+import numpy as np
 import pytest
 
 from harness.leaderboard import report
@@ -188,3 +190,23 @@ def test_a_random_corruption_row_with_clean_demonstrations_is_no_control(make_ro
         "t",
     )
     assert {run.n_clean: run.is_control for run in runs} == {4: False, 0: True}
+
+
+def test_the_statistics_of_the_value_on_small_hand_cases() -> None:
+    from harness.leaderboard import stats
+
+    # IQM(0, 1, 2, 3, 4) = mean(1, 2, 3) = 2; IQM(0, 0, 1, 1) = mean(0, 1) = 0.5.
+    difference = stats.iqm_difference(
+        np.array([4.0, 0.0, 2.0, 1.0, 3.0]), np.array([1.0, 0.0, 1.0, 0.0]), seed=0, reps=REPS
+    )
+    assert difference.value == pytest.approx(1.5)
+    assert difference.low <= difference.value <= difference.high
+    # A curve from 1 at share 0 to 0 at share 0.5 has score 0.5; the control's IQM is 0.25.
+    gain = stats.robustness_gain(
+        [0.0, 0.5], [np.ones(3), np.zeros(3)], np.full(4, 0.25), seed=0, reps=REPS
+    )
+    assert (gain.value, gain.low, gain.high) == pytest.approx((0.25, 0.25, 0.25))
+    # Without a share at or beyond 0.5 there is no score, so no gain either.
+    assert math.isnan(
+        stats.robustness_gain([0.0, 0.25], [np.ones(3)] * 2, np.zeros(3), seed=0).value
+    )
