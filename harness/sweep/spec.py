@@ -147,6 +147,32 @@ class SweepSpec:
             }
         return spec_from_mapping(raw, source=self.source)
 
+    def select_learners(self, labels: Iterable[str]) -> SweepSpec:
+        """Return the spec with only the learners ``labels``, each with its suite options.
+
+        A label the suite does not have adds that registry name with default
+        options, so ``harness run --suite paper --learners rment-m10`` runs the
+        suite's ``rment-m10`` (M = 10) and ``--learners bc,new`` adds ``new``.
+        Per-environment learner lists keep the selected labels they name.
+        """
+        labels = list(labels)
+        entries = {e.label: e for e in self.learners}
+        raw = json.loads(json.dumps(self.raw))
+        raw["learners"] = {
+            label: (
+                {"learner": entries[label].learner, **entries[label].options}
+                if label in entries
+                else {"learner": label}
+            )
+            for label in labels
+        }
+        for settings in raw.get("env_settings", {}).values():
+            if "learners" in settings:
+                settings["learners"] = [lab for lab in settings["learners"] if lab in labels]
+        if raw.get("reference") not in {table["learner"] for table in raw["learners"].values()}:
+            raw.pop("reference", None)
+        return spec_from_mapping(raw, source=self.source)
+
     def with_options(self, learner_options: Mapping[str, Mapping[str, Any]]) -> SweepSpec:
         """Return the spec with option overrides merged into learners by label.
 

@@ -175,3 +175,14 @@ def test_export_of_a_missing_store_fails(tmp_path, capsys):
         capsys.readouterr().err
         == f"harness results: error: No results store at {tmp_path / 'x'}.\n"
     )
+
+
+def test_learners_flag_keeps_a_suites_labels_and_options(capsys):
+    """`--suite paper --learners rment-m10,bc` runs the suite's M = 10, not a default rment."""
+    assert main(["run", "--suite", "paper", "--learners", "rment-m10,bc", "--dry-run"]) == 0
+    listing = capsys.readouterr().out.splitlines()
+    paper = {j.key: j for j in load_suite("paper").jobs()}
+    keys = [line.split()[0] for line in listing[:-1]]
+    assert len(keys) == 570 and all(key in paper for key in keys)
+    assert {paper[key].label for key in keys} == {"rment-m10", "bc"}
+    assert {dict(paper[key].learner_options).get("M") for key in keys} == {10, None}

@@ -50,7 +50,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     what.add_argument("--suite", help="a shipped suite's name or a suite TOML file")
     what.add_argument("--name", help="suite name of a sweep given by flags (default: 'cli')")
     what.add_argument("--envs", type=_names, help="environments, comma-separated")
-    what.add_argument("--learners", type=_names, help="learners (registry names), comma-separated")
+    what.add_argument(
+        "--learners",
+        type=_names,
+        help="learners, comma-separated: a suite's labels (with its options) or registry names",
+    )
     what.add_argument("--corruptions", type=_names, help="corruptions, comma-separated")
     what.add_argument(
         "--levels", type=_integers, help="corrupted demonstrations per job: 0,2,4 or 0-4"
@@ -125,6 +129,8 @@ def build_spec(args: argparse.Namespace) -> Any:
         spec = load_suite(args.suite)
         if args.name:
             spec = spec.override(name=args.name)
+        if args.learners:
+            spec = spec.select_learners(args.learners)
     else:
         if not args.envs or not args.learners:
             raise SpecError("Give --suite, or at least --envs and --learners.")
@@ -134,7 +140,6 @@ def build_spec(args: argparse.Namespace) -> Any:
         )
     spec = spec.override(
         envs=args.envs if args.suite else None,
-        learners=args.learners if args.suite else None,
         corruptions=args.corruptions,
         n_corrupted=args.levels,
         n_clean=args.n_clean,
