@@ -10,9 +10,13 @@ a subclass says only what its actions are:
 * a policy over discrete actions implements :meth:`Policy.action_probabilities`;
   the base then plays the most probable action when greedy and samples from its
   own seeded generator otherwise (:func:`sample_actions`);
-* a policy whose greedy or sampled actions are computed another way (a sampler
-  for continuous actions, a tie-break of its own, a wrapped policy) overrides
-  :meth:`Policy.greedy` or :meth:`Policy.sample`, or both.
+* a policy over a bounded ``Box`` of continuous actions subclasses
+  :class:`BoxPolicy` and implements :meth:`BoxPolicy.mean_action` and
+  :meth:`BoxPolicy.draw_action`; the base plays the mean when greedy and a
+  draw otherwise, both clipped to the box;
+* a policy whose greedy or sampled actions are computed another way (a
+  tie-break of its own, a wrapped policy) overrides :meth:`Policy.greedy` or
+  :meth:`Policy.sample`, or both.
 
 Anything with a ``predict`` of this signature works where a policy is
 expected; subclassing :class:`Policy` is how not to write ``predict`` again.
@@ -111,3 +115,65 @@ class Policy:
         if self.rng is None:
             raise RuntimeError(f"{type(self).__name__} was built without a seed; it cannot sample.")
         return sample_actions(self.action_probabilities(observations), self.rng)
+
+
+class BoxPolicy(Policy):
+    """A policy over a bounded ``Box`` of continuous actions, its actions clipped to the box.
+
+    Subclasses give the greedy action (:meth:`mean_action`) and a sampled one
+    (:meth:`draw_action`); :meth:`greedy` and :meth:`sample` clip them to
+    ``[low, high]`` and cast them to the bounds' dtype, so an environment never
+    sees an action outside its space.
+
+    Args:
+        low: Lower bounds of the action box, shape ``action_shape``.
+        high: Upper bounds, shape ``action_shape``.
+        seed: Seed of :attr:`rng`; ``None`` for a policy that draws no random numbers.
+        observation_shape: As for :class:`Policy`.
+
+    Raises:
+        ValueError: The bounds differ in shape, are not finite or are not ``low <= high``.
+
+    """
+
+    def __init__(
+        self,
+        low: np.ndarray,
+        high: np.ndarray,
+        *,
+        seed: int | None = None,
+        observation_shape: Sequence[int] | None = None,
+    ) -> None:
+        super().__init__(seed=seed, observation_shape=observation_shape)
+        self.low, self.high = np.asarray(low), np.asarray(high)
+        if (
+            self.low.shape != self.high.shape
+            or not np.all(np.isfinite(self.low) & np.isfinite(self.high))
+            or np.any(self.low > self.high)
+        ):
+            raise ValueError(
+                f"A Box policy needs finite bounds of one shape with low <= high; got "
+                f"low={self.low.tolist()}, high={self.high.tolist()}."
+            )
+
+    def mean_action(self, observations: np.ndarray) -> np.ndarray:
+        """Return the greedy actions of a batch, shape ``(N, *action_shape)``, before clipping."""
+        raise NotImplementedError(f"{type(self).__name__} must implement mean_action().")
+
+    def draw_action(self, observations: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Return sampled actions of a batch drawn with ``rng``, before clipping."""
+        raise NotImplementedError(f"{type(self).__name__} must implement draw_action().")
+
+    def clip(self, actions: np.ndarray) -> np.ndarray:
+        """Return ``actions`` clipped to the box, in the bounds' dtype."""
+        return np.clip(actions, self.low, self.high).astype(self.low.dtype)
+
+    def greedy(self, observations: np.ndarray) -> np.ndarray:
+        """Return the clipped :meth:`mean_action`."""
+        return self.clip(self.mean_action(observations))
+
+    def sample(self, observations: np.ndarray) -> np.ndarray:
+        """Return the clipped :meth:`draw_action`, drawn with :attr:`rng`."""
+        if self.rng is None:
+            raise RuntimeError(f"{type(self).__name__} was built without a seed; it cannot sample.")
+        return self.clip(self.draw_action(observations, self.rng))

@@ -121,13 +121,16 @@ def test_policy_is_greedy_when_deterministic_and_samples_otherwise(grid_paths) -
     np.testing.assert_allclose(policy.action_probabilities(np.array([7])), [[0.25] * 4])
 
 
-def test_continuous_actions_and_missing_features_are_refused(grid_task, grid_demos) -> None:
-    box = dataclasses.replace(grid_task, action_space=gym.spaces.Box(-1, 1, (1,)))
+def test_other_action_spaces_and_missing_features_are_refused(grid_task, grid_demos) -> None:
+    other = dataclasses.replace(grid_task, action_space=gym.spaces.MultiDiscrete([4]))
     with pytest.raises(
         ValueError,
-        match=re.escape("RM-ENT needs a discrete action space; task 'gridworld' has Box("),
+        match=re.escape(
+            "RM-ENT needs a discrete or a bounded Box action space; task 'gridworld' has "
+            "MultiDiscrete("
+        ),
     ):
-        RMENT().fit(grid_demos, box, seed=0)
+        RMENT().fit(grid_demos, other, seed=0)
     bare = dataclasses.replace(grid_task, features=None)
     with pytest.raises(ValueError, match=re.escape("Task 'gridworld' has no default feature map")):
         RMENT().fit(grid_demos, bare, seed=0)

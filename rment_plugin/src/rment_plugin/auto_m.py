@@ -81,19 +81,47 @@ Failure modes
   clean demonstrations barely beat chance and some may be dropped.
 * Mildly wrong demonstrations (a few noisy steps) still beat chance and are
   kept: they carry information about the task. This is by design.
+
+Continuous actions
+------------------
+With ``Box`` actions (:mod:`rment_plugin.gaussian`) the chance policy is the
+maximum-entropy policy on the action box, the uniform density, which scores
+``−Σ_j log(high_j − low_j)`` per step; ``c_d`` is a log-density on the box, so
+the comparison is in the same units. What it implies:
+
+* Uniform actions (random labels, random-policy rollouts) cannot beat chance
+  on their own: the best Gaussian for a uniform interval (variance
+  ``range² / 12``) scores ``½ log(π e / 6) ≈ 0.18`` nats per action dimension
+  *below* the uniform density. Scored under a policy fitted to an expert,
+  they fall far below it (the Gaussian's log-density is quadratic in the
+  error). The margin in-sample is thin, though: with many features and short
+  rollouts a policy can explain a random demonstration's actions by its
+  states and lift it above chance (the "features that memorize" mode).
+* Any nearly deterministic wrong policy beats chance by far: the uniform
+  density is a weak reference for a Gaussian that the covariance floor lets
+  reach ``≈ 4.4`` nats per dimension above it. A mirrored expert rolled out
+  in the environment (structured-adversary) or a constant action are
+  trusted unless a fit shared with the clean demonstrations explains them
+  worse than chance. Mirrored labels on the expert's states (action-flip)
+  are a separate, equally coherent linear policy: the rule keeps the larger
+  group because pooling both blurs the covariance, and at 50% it cannot
+  tell the groups apart.
+* The chance level depends on the declared box: a box much wider than the
+  expert's actions lowers it, so more demonstrations beat it.
 """
 
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from rment_plugin.data import StackedDemos
 from rment_plugin.likelihood import InnerFit
+from rment_plugin.model import MAX_ENT, PolicyModel
 from rment_plugin.solver import Search, SearchSettings, Solution
 
 
@@ -102,17 +130,20 @@ class BeatsUniform:
     """The ``w``-step of the automatic rule: keep what the policy predicts better than chance.
 
     Attributes:
-        baseline: ``log |A|``, minus the uniform policy's score.
+        baseline: Minus the chance policy's score: ``log |A|`` for discrete
+            actions, ``log vol(box)`` for ``Box`` actions.
         l2: The inner problem's L2 strength (each trusted demonstration pays its share).
+        model: The policy model, which says what the L2 term is.
 
     """
 
     baseline: float
     l2: float
+    model: PolicyModel = MAX_ENT
 
-    def select(self, scores: np.ndarray, params: np.ndarray) -> np.ndarray:
+    def select(self, scores: np.ndarray, params: Any) -> np.ndarray:
         """Keep each positive gain; if none is positive, the single best demonstration."""
-        gain = scores + self.baseline - 0.5 * self.l2 * float(np.sum(params * params))
+        gain = scores + self.baseline - self.model.penalty(params, self.l2)
         keep = gain > 0
         if not keep.any():
             keep[int(np.argmax(scores))] = True
@@ -153,17 +184,24 @@ class BeatsUniform:
                 yield weights
 
 
-def solve_auto(data: StackedDemos, settings: SearchSettings, *, seed: int = 0) -> Solution:
+def solve_auto(
+    data: StackedDemos,
+    settings: SearchSettings,
+    *,
+    seed: int = 0,
+    model: PolicyModel = MAX_ENT,
+) -> Solution:
     """Choose the trusted set, and so ``M``, by the rule of this module.
 
     Args:
         data: The stacked demonstrations.
         settings: Numerical settings of the search.
         seed: Seed of the choice of starts.
+        model: The policy model; its chance level is the threshold.
 
     Returns:
         The solution; its weights are 0 or 1 and ``Solution.mass`` is the chosen ``M``.
 
     """
-    step = BeatsUniform(baseline=math.log(data.n_actions), l2=settings.l2)
-    return Search(data, step, settings, seed).run()
+    step = BeatsUniform(baseline=-model.chance(data), l2=settings.l2, model=model)
+    return Search(data, step, settings, seed, model).run()

@@ -27,10 +27,12 @@ class StackedDemos:
 
     Attributes:
         features: State features ``phi(s)`` of every transition, ``(N, K)`` float64.
-        actions: The action taken, ``(N,)`` int64 in ``[0, n_actions)``.
+        actions: The action taken: ``(N,)`` int64 in ``[0, n_actions)`` for
+            discrete actions (:func:`stack_demos`), ``(N, A)`` float64 for
+            ``Box`` actions (:func:`stack_box_demos`).
         demo: Index of the demonstration each transition comes from, ``(N,)`` int64.
         lengths: Transitions per demonstration, ``(D,)`` int64, all positive.
-        n_actions: Number of discrete actions.
+        n_actions: Number of discrete actions, or the dimension ``A`` of ``Box`` actions.
 
     """
 
@@ -116,4 +118,51 @@ def stack_demos(
         demo=np.repeat(np.arange(len(lengths_arr)), lengths_arr),
         lengths=lengths_arr,
         n_actions=n_actions,
+    )
+
+
+def stack_box_demos(
+    demos: Sequence[Trajectory], feature_map: FeatureMap, low: np.ndarray, high: np.ndarray
+) -> StackedDemos:
+    """Validate continuous-action trajectories and stack them with their features.
+
+    Args:
+        demos: imitation trajectories with actions ``(T, A)`` (or ``(T,)`` for ``A = 1``).
+        feature_map: A fitted state feature map.
+        low: Lower bounds of the action box, shape ``(A,)``.
+        high: Upper bounds, shape ``(A,)``.
+
+    Raises:
+        ValueError: A trajectory's actions have another dimension, are not
+            finite or leave the box; the message names the trajectory and the field.
+
+    """
+    low, high = np.asarray(low, np.float64).ravel(), np.asarray(high, np.float64).ravel()
+    actions, lengths = [], []
+    for i, traj in enumerate(demos):
+        acts = np.asarray(traj.acts, dtype=np.float64)
+        if acts.ndim == 1 and len(low) == 1:
+            acts = acts[:, None]
+        if acts.ndim != 2 or acts.shape[1] != len(low):
+            raise ValueError(
+                f"Demonstration {i}: field 'acts' has shape {acts.shape}; the action box "
+                f"has {len(low)} dimensions, so RM-ENT needs shape (T, {len(low)})."
+            )
+        outside = ~np.isfinite(acts) | (acts < low) | (acts > high)
+        if outside.any():
+            step = int(np.flatnonzero(outside.any(axis=1))[0])
+            raise ValueError(
+                f"Demonstration {i}: field 'acts' at step {step} is {acts[step].tolist()}, "
+                f"outside the action box [{low.tolist()}, {high.tolist()}]."
+            )
+        actions.append(acts)
+        lengths.append(len(acts))
+    lengths_arr = np.asarray(lengths, dtype=np.int64)
+    features = np.ascontiguousarray(feature_map.transform(stack_observations(demos)), np.float64)
+    return StackedDemos(
+        features=features,
+        actions=np.concatenate(actions),
+        demo=np.repeat(np.arange(len(lengths_arr)), lengths_arr),
+        lengths=lengths_arr,
+        n_actions=len(low),
     )

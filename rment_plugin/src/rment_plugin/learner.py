@@ -49,16 +49,17 @@ import gymnasium as gym
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from harness.features import FeatureMap
+from harness.features import FeatureMap, LinearFeatures
 from harness.learner import FitResult, Learner
 from harness.options import OptionError
 from harness.task import Task
 from rment_plugin.auto_m import solve_auto
 from rment_plugin.choice import CHOICES, candidates, choose_features
 from rment_plugin.crossfit import LENGTH_RULES, FitSettings, demo_weights
-from rment_plugin.data import stack_demos, stack_observations
+from rment_plugin.data import stack_box_demos, stack_demos, stack_observations
+from rment_plugin.gaussian import BOUND_RULES, DEFAULT_FLOOR, GaussianModel
 from rment_plugin.likelihood import WeightedMaxEnt
-from rment_plugin.policy import LogLinearPolicy
+from rment_plugin.policy import GaussianPolicy, LogLinearPolicy
 from rment_plugin.solver import BLAS_THREADS, SearchSettings, solve_top_m
 from rment_plugin.trust import TrustSettings, crossfit_trust
 
@@ -132,6 +133,12 @@ class RMENTOptions:
             ``select_l2``: with the 15 x 15 RBF grid a pair of flipped
             MountainCar demonstrations can outvote one clean one locally; with
             the 7 x 7 grid they cannot). Settable from Python only.
+        bounds: ``Box`` actions only: how the Gaussian policy meets the
+            action bounds, ``"clip"`` (clip at evaluation) or ``"squash"``
+            (a tanh-squashed Gaussian; :mod:`rment_plugin.gaussian`).
+        floor: ``Box`` actions only: the covariance floor ``σ_min`` in
+            normalized action units (1% of the half-range by default; the
+            likelihood is unbounded without it).
 
     """
 
@@ -152,6 +159,8 @@ class RMENTOptions:
     split_evidence: float = 0.1
     features: FeatureMap | None = None
     select_features: FeatureMap | None = None
+    bounds: str = "clip"
+    floor: float = DEFAULT_FLOOR
 
     def __post_init__(self) -> None:
         m = self.M
@@ -179,6 +188,7 @@ class RMENTOptions:
             ("trust", TRUST_RULES),
             ("feature_choice", CHOICES),
             ("length", LENGTH_RULES),
+            ("bounds", BOUND_RULES),
         ):
             if getattr(self, name) not in allowed:
                 raise OptionError(
@@ -187,6 +197,8 @@ class RMENTOptions:
                 )
         if self.folds < 2:
             raise OptionError(f"RM-ENT option 'folds' must be >= 2, got {self.folds}.")
+        if not 0.0 < self.floor < 1.0:
+            raise OptionError(f"RM-ENT option 'floor' must lie in (0, 1), got {self.floor}.")
 
     def trusted_mass(self, n_demos: int) -> float | None:
         """Return ``M`` for ``n_demos`` demonstrations, ``None`` when it is chosen automatically.
@@ -236,9 +248,12 @@ class RMENT(Learner):
 
     def _fit(self, demos: Sequence[Trajectory], task: Task, *, seed: int) -> FitResult:
         options: RMENTOptions = self.options
+        if isinstance(task.action_space, gym.spaces.Box):
+            return self._fit_box(demos, task, seed=seed)
         if not isinstance(task.action_space, gym.spaces.Discrete):
             raise ValueError(
-                f"RM-ENT needs a discrete action space; task '{task.env}' has {task.action_space}."
+                f"RM-ENT needs a discrete or a bounded Box action space; task '{task.env}' "
+                f"has {task.action_space}."
             )
         if options.features is not None:
             maps = {"given": options.features}
@@ -269,6 +284,88 @@ class RMENT(Learner):
         )
         return FitResult(
             policy=LogLinearPolicy(policy_map, policy_fit.params, seed),
+            weights=weights,
+            diagnostics=diagnostics,
+        )
+
+    def _fit_box(self, demos: Sequence[Trajectory], task: Task, *, seed: int) -> FitResult:
+        """RM-ENT with the linear-Gaussian model of ``Box`` actions (:mod:`rment_plugin.gaussian`).
+
+        The paper's problem (``M`` given) or the in-sample automatic rule,
+        solved by the same search as for discrete actions; the state map is
+        refitted to the trusted demonstrations' states until the trusted set
+        repeats, as in :meth:`_paper_problem`. The weights are chosen with
+        ``select_l2`` and the final policy fitted at them with ``l2``.
+        """
+        options: RMENTOptions = self.options
+        if options.M == "auto" and options.trust == "crossfit":
+            raise ValueError(
+                "RM-ENT option trust='crossfit' is not available for Box actions yet "
+                "(its held-out fits are written for the discrete model); use trust='in-sample' "
+                "or give M."
+            )
+        space = task.action_space
+        model = GaussianModel(
+            space.low.ravel(), space.high.ravel(), bounds=options.bounds, floor=options.floor
+        )
+        feature_map = _box_features(task, options)
+        settings = SearchSettings(
+            l2=options.select_l2,
+            tol=options.tol,
+            max_iter=options.max_iter,
+            max_rounds=options.max_rounds,
+            restarts=options.restarts,
+            exact_limit=options.exact_limit,
+        )
+        mass = options.trusted_mass(len(demos))
+        trusted = np.ones(len(demos), dtype=bool)
+        fitted, solves = None, 0
+        with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+            while solves < MAX_SOLVES:
+                select_map = (
+                    options.select_features
+                    if options.select_features is not None
+                    else feature_map.coarsened()
+                )
+                refitted = select_map.fit(stack_observations(_subset(demos, trusted)))
+                if refitted is fitted:  # a map that does not depend on the data
+                    break
+                fitted = refitted
+                data = stack_box_demos(demos, fitted, model.low, model.high)
+                if mass is None:
+                    solution = solve_auto(data, settings, seed=seed, model=model)
+                else:
+                    solution = solve_top_m(data, mass, settings, seed=seed, model=model)
+                solves += 1
+                if np.array_equal(solution.weights > 0, trusted):
+                    break
+                trusted = solution.weights > 0
+            weights = solution.weights / solution.mass
+            policy_map = feature_map.fit(stack_observations(_subset(demos, weights > 0)))
+            policy_data = stack_box_demos(demos, policy_map, model.low, model.high)
+            policy_fit = model.fit(policy_data, weights, options.l2)
+        diagnostics = {
+            "M": solution.mass,
+            "M_option": options.M,
+            "trust": "in-sample" if mass is None else "given",
+            "bounds": options.bounds,
+            "scores": solution.scores.tolist(),
+            "uniform_score": model.chance(data),
+            "objective": solution.objective,
+            "method": solution.method,
+            "starts": solution.starts,
+            "screened_out": solution.screened_out,
+            "rounds": solution.rounds,
+            "inner_fits": solution.inner_fits,
+            "swaps": solution.swaps,
+            "solves": solves,
+            "n_transitions": int(len(policy_data.actions)),
+            "n_select_features": data.n_features,
+            "n_features": policy_data.n_features,
+            "covariance": policy_fit.params.covariance.tolist(),
+        }
+        return FitResult(
+            policy=GaussianPolicy(policy_map, policy_fit.params, model, seed),
             weights=weights,
             diagnostics=diagnostics,
         )
@@ -398,6 +495,20 @@ class RMENT(Learner):
             "n_select_features": data.n_features,
         }
         return solution.weights / m, policy_map, solution.weights / m, diagnostics
+
+
+def _box_features(task: Task, options: RMENTOptions) -> FeatureMap:
+    """The Gaussian policy's state map: the given one, the task's, or the linear map."""
+    if options.features is not None:
+        return options.features
+    if options.feature_choice == "auto":
+        raise ValueError(
+            "RM-ENT option feature_choice='auto' is not available for Box actions yet "
+            "(the held-out comparison fits discrete policies); use 'task' or 'linear'."
+        )
+    if options.feature_choice == "task" and task.features is not None:
+        return task.features
+    return LinearFeatures()
 
 
 def _subset(demos: Sequence[Trajectory], keep: np.ndarray) -> list[Trajectory]:

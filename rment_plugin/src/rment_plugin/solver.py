@@ -37,8 +37,11 @@ point is then optimal against every vertex one swap away.
 
 The search is written against a :class:`WeightStep` so that the automatic
 choice of ``M`` (:mod:`rment_plugin.auto_m`) reuses it with a different
-``w``-step. Inner fits are cached per weight vector: different starts that
-reach the same subset cost one fit.
+``w``-step, and against a :class:`~rment_plugin.model.PolicyModel` so that
+the same search fits the discrete log-linear policy (the default) or the
+Gaussian policy of ``Box`` actions (:mod:`rment_plugin.gaussian`, whose
+inner fits are closed form and exact). Inner fits are cached per weight
+vector: different starts that reach the same subset cost one fit.
 """
 
 from __future__ import annotations
@@ -48,13 +51,14 @@ import itertools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
 from rment_plugin.data import StackedDemos
-from rment_plugin.likelihood import InnerFit, WeightedMaxEnt, demo_scores
+from rment_plugin.likelihood import InnerFit
+from rment_plugin.model import MAX_ENT, PolicyModel
 
 #: BLAS threads while searching (see :meth:`Search.run`).
 BLAS_THREADS = 1
@@ -89,7 +93,7 @@ class SearchSettings:
 class WeightStep(Protocol):
     """The ``w``-block of the problem: its feasible vertices and its exact minimizer."""
 
-    def select(self, scores: np.ndarray, params: np.ndarray) -> np.ndarray:
+    def select(self, scores: np.ndarray, params: Any) -> np.ndarray:
         """Return the optimal weights ``(D,)`` for fixed ``Λ`` given the scores ``c_d(Λ)``."""
         ...
 
@@ -129,7 +133,7 @@ class TopM:
 
     m: float
 
-    def select(self, scores: np.ndarray, params: np.ndarray) -> np.ndarray:
+    def select(self, scores: np.ndarray, params: Any) -> np.ndarray:
         """Weight 1 on the ``floor(M)`` best scores and the remainder on the next one."""
         order = np.argsort(-scores, kind="stable")
         whole = math.floor(self.m + 1e-12)
@@ -212,7 +216,8 @@ class Solution:
 
     Attributes:
         weights: ``w_d`` in ``[0, 1]``, shape ``(D,)``.
-        params: The policy parameters ``Λ``, shape ``(K, A)``.
+        params: The policy parameters: ``Λ`` of shape ``(K, A)`` for the
+            discrete model, the model's own parameters otherwise.
         scores: ``c_d(Λ)`` of every demonstration, shape ``(D,)``.
         objective: The outer objective at (``Λ``, ``w``).
         method: ``"enumeration"`` (exact) or ``"alternation"`` (multi-start).
@@ -228,7 +233,7 @@ class Solution:
     """
 
     weights: np.ndarray
-    params: np.ndarray
+    params: Any
     scores: np.ndarray
     objective: float
     method: str
@@ -254,13 +259,19 @@ class Search:
         step: The ``w``-block.
         settings: Numerical settings.
         seed: Seed of the choice of single-demonstration starts.
+        model: The policy model fitted for each weight vector.
 
     """
 
     def __init__(
-        self, data: StackedDemos, step: WeightStep, settings: SearchSettings, seed: int
+        self,
+        data: StackedDemos,
+        step: WeightStep,
+        settings: SearchSettings,
+        seed: int,
+        model: PolicyModel = MAX_ENT,
     ) -> None:
-        self.data, self.step, self.settings = data, step, settings
+        self.data, self.step, self.settings, self.model = data, step, settings, model
         self._rng = np.random.default_rng(seed)
         self._cache: dict[bytes, InnerFit] = {}
         self._loose_cache: dict[bytes, InnerFit] = {}
@@ -295,8 +306,9 @@ class Search:
         key = np.round(normalized, 12).tobytes()
         cached = cache.get(key)
         if cached is None:
-            problem = WeightedMaxEnt(self.data, normalized, self.settings.l2)
-            cached = problem.solve(start, tol=tol, max_iter=max_iter)
+            cached = self.model.fit(
+                self.data, normalized, self.settings.l2, start, tol=tol, max_iter=max_iter
+            )
             cache[key] = cached
             self._iterations += cached.iterations
             if cache is self._cache:
@@ -374,7 +386,7 @@ class Search:
         while improved:
             improved = False
             value, weights, fit = best
-            scores = demo_scores(self.data, fit.params)
+            scores = self.model.demo_scores(self.data, fit.params)
             for swapped in self.step.swaps(weights, scores):
                 loose = self.loose_fit(swapped, fit.params)
                 lower_bound = dataclasses.replace(loose, value=loose.value - loose.suboptimality)
@@ -389,7 +401,7 @@ class Search:
         return best
 
     def _select(self, fit: InnerFit) -> np.ndarray:
-        return self.step.select(demo_scores(self.data, fit.params), fit.params)
+        return self.step.select(self.model.demo_scores(self.data, fit.params), fit.params)
 
     def _screen(self, fit: InnerFit, warm: np.ndarray) -> tuple[np.ndarray, InnerFit]:
         """Alternate with loose fits, warm-started from ``warm``, until the weights repeat."""
@@ -444,7 +456,7 @@ class Search:
         return Solution(
             weights=weights,
             params=fit.params,
-            scores=demo_scores(self.data, fit.params),
+            scores=self.model.demo_scores(self.data, fit.params),
             objective=float(value),
             method=method,
             starts=starts,
@@ -458,7 +470,12 @@ class Search:
 
 
 def solve_top_m(
-    data: StackedDemos, m: float, settings: SearchSettings, *, seed: int = 0
+    data: StackedDemos,
+    m: float,
+    settings: SearchSettings,
+    *,
+    seed: int = 0,
+    model: PolicyModel = MAX_ENT,
 ) -> Solution:
     """Solve the paper's problem for a given trusted mass ``M``.
 
@@ -467,6 +484,7 @@ def solve_top_m(
         m: ``M``, with ``0 < M <= D``.
         settings: Numerical settings.
         seed: Seed of the choice of starts.
+        model: The policy model (the discrete log-linear one by default).
 
     Raises:
         ValueError: ``M`` is outside ``(0, D]``.
@@ -476,4 +494,5 @@ def solve_top_m(
         raise ValueError(
             f"M must lie in (0, {data.n_demos}] for {data.n_demos} demonstrations, got {m}."
         )
-    return Search(data, TopM(min(float(m), float(data.n_demos))), settings, seed).run()
+    step = TopM(min(float(m), float(data.n_demos)))
+    return Search(data, step, settings, seed, model).run()
