@@ -18,6 +18,13 @@ corruption record (``changed_fraction``), and a demonstration whose every
 action is a fixed point is refused, since it would be labeled corrupted
 while unchanged. Pass a permutation without fixed points (e.g. ``[1, 2, 0]``
 for three actions) to change every action.
+
+Box actions: each action is mirrored within the bounds, ``a -> low + high - a``
+(Pendulum's torque ``u -> -u``). The mirror is an involution, so it is as
+consistent as the expert, as a permutation is; its fixed point is the centre
+of the box, and an action exactly there stays unchanged (recorded in
+``changed_fraction`` as for a discrete fixed point). ``permutation`` has no
+meaning there and must be left ``None``.
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from harness.corruptions.kinds import RelabelCorruption, resolve_permutation
+from harness.corruptions.kinds import RelabelCorruption, mirror, resolve_permutation
 
 
 @dataclass(frozen=True)
@@ -55,3 +62,14 @@ class ActionFlip(RelabelCorruption):
             self.options.permutation, n_actions, f"corruption '{self.name}'"
         )
         return permutation[actions]
+
+    def relabel_box(
+        self, actions: np.ndarray, low: np.ndarray, high: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray:
+        """Return the mirrored actions ``low + high - actions``."""
+        if self.options.permutation is not None:
+            raise ValueError(
+                f"The corruption '{self.name}' option 'permutation' is for discrete actions; "
+                "Box actions are mirrored within the bounds."
+            )
+        return mirror(actions, low, high)

@@ -20,6 +20,9 @@ built-in tasks the negated reward is maximized by behaviour the other
 corruptions already give (MountainCar's and Acrobot's by never reaching the
 goal, as the random policy does; CartPole's by dropping the pole, as the
 reversed expert does).
+
+Box actions: the adversary plays the expert's action mirrored within the
+bounds, ``low + high - a`` (the same mirror as action-flip), rolled out.
 """
 
 from __future__ import annotations
@@ -28,8 +31,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
+
 from harness.corruptions.kinds import RolloutCorruption, resolve_permutation
-from harness.corruptions.policies import PermutedPolicy
+from harness.corruptions.policies import MirroredPolicy, PermutedPolicy
 from harness.envs.spec import EnvSpec
 from harness.policy import Policy
 
@@ -48,7 +53,7 @@ class StructuredAdversaryOptions:
     Attributes:
         permutation: ``permutation[a]`` is played where the expert plays ``a``;
             ``None`` is the environment's entry of :data:`DEFAULT_PERMUTATIONS`,
-            else the reversal ``a -> n - 1 - a``.
+            else the reversal ``a -> n - 1 - a`` (discrete actions only).
         deterministic: Permute the expert's greedy action instead of a sampled one.
 
     """
@@ -72,3 +77,12 @@ class StructuredAdversary(RolloutCorruption):
         return PermutedPolicy(
             spec.load_expert(seed), permutation, greedy=self.options.deterministic
         )
+
+    def box_policy(self, spec: EnvSpec, low: np.ndarray, high: np.ndarray, *, seed: int) -> Policy:
+        """Return the expert of ``spec`` (seeded) with its actions mirrored within the box."""
+        if self.options.permutation is not None:
+            raise ValueError(
+                f"The corruption '{self.name}' option 'permutation' is for discrete actions; "
+                "with Box actions the adversary mirrors the expert within the bounds."
+            )
+        return MirroredPolicy(spec.load_expert(seed), low, high, greedy=self.options.deterministic)

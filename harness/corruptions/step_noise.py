@@ -12,6 +12,12 @@ step comes from its exact (truncated geometric) law and the steps after it
 are independent Bernoulli(``p``) draws. The expected share of noisy steps is
 therefore ``p / (1 - (1 - p)^T)`` for a demonstration of ``T`` steps, which
 is ``p`` to within 1% once ``(1 - p)^T < 0.01``.
+
+Box actions: the noisy steps (drawn the same way) get Gaussian noise of
+standard deviation ``scale`` times the action range ``high - low`` (per
+dimension), clipped to the bounds. A noisy step at a bound pushed outward
+stays unchanged by the clip, so ``changed_fraction`` can be slightly below
+the share of noisy steps; the noise is redrawn if it changed no step at all.
 """
 
 from __future__ import annotations
@@ -32,14 +38,19 @@ class StepNoiseOptions:
 
     Attributes:
         p: Probability that a step's action is replaced by a wrong one, in ``(0, 1]``.
+        scale: Box actions only: standard deviation of the Gaussian noise of
+            a noisy step, relative to the action range ``high - low``; positive.
 
     """
 
     p: float = 0.2
+    scale: float = 0.1
 
     def __post_init__(self) -> None:
         if not 0.0 < self.p <= 1.0:
             raise OptionError(f"step-noise option 'p' must be in (0, 1], got {self.p}.")
+        if not self.scale > 0.0:
+            raise OptionError(f"step-noise option 'scale' must be positive, got {self.scale}.")
 
 
 def noisy_steps(length: int, p: float, rng: np.random.Generator) -> np.ndarray:
@@ -84,3 +95,17 @@ class StepNoise(RelabelCorruption):
         labels = actions.copy()
         labels[mask] = (actions[mask] + shift) % n_actions
         return labels
+
+    def relabel_box(
+        self, actions: np.ndarray, low: np.ndarray, high: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray:
+        """Return ``actions`` with Gaussian noise on the noisy steps, clipped to the box."""
+        mask = noisy_steps(len(actions), self.options.p, rng)
+        spread = self.options.scale * (np.asarray(high, np.float64) - low)
+        while True:
+            labels = actions.copy()
+            noise = rng.standard_normal((int(mask.sum()), *actions.shape[1:])) * spread
+            noisy = np.clip(actions[mask] + noise, low, high)
+            labels[mask] = noisy.astype(actions.dtype)
+            if np.any(labels != actions):
+                return labels

@@ -110,11 +110,12 @@ def test_needs_a_discrete_action_space() -> None:
     with pytest.raises(
         ValueError,
         match=re.escape(
-            "The corruption 'action-flip' needs a Discrete action space with actions 0..n-1; "
+            "The corruption 'shift' needs a Discrete action space with actions 0..n-1; "
             "environment 'pendulum' has Box(-2.0, 2.0, (1,), float32)."
         ),
     ):
-        ActionFlip().apply(data, pendulum, 1, seed=0, replace=True)
+        # The built-in corruptions define their Box form; one without it is refused.
+        Shift(1).apply(data, pendulum, 1, seed=0, replace=True)
 
 
 class Shift(RelabelCorruption):

@@ -37,7 +37,7 @@ def test_unknown_option_gets_a_suggestion() -> None:
     with pytest.raises(
         OptionError,
         match=re.escape(
-            "corruption 'step-noise' has no option 'pp'. Did you mean 'p'? Its options: p."
+            "corruption 'step-noise' has no option 'pp'. Did you mean 'p'? Its options: p, scale."
         ),
     ):
         plugins.make_corruption("step-noise", {"pp": "0.1"})
