@@ -53,10 +53,11 @@ def _demos(n_clean: int, n_mirrored: int, seed: int) -> list[Trajectory]:
 
 
 @pytest.mark.parametrize("bounds", ["clip", "squash"])
-@pytest.mark.parametrize("m", ["auto", 7])
+@pytest.mark.parametrize("m", ["auto", 7, "crossfit"])
 def test_mirrored_demonstrations_get_weight_zero_and_the_mean_is_learned(bounds, m) -> None:
     demos = _demos(7, 3, seed=0)
-    result = RMENT({"M": m, "bounds": bounds}).fit(demos, _task(), seed=0)
+    options = {"M": "auto", "trust": "crossfit"} if m == "crossfit" else {"M": m}
+    result = RMENT({**options, "bounds": bounds}).fit(demos, _task(), seed=0)
     np.testing.assert_allclose(result.weights, [1 / 7] * 7 + [0.0] * 3, atol=1e-12)
     assert result.diagnostics["M"] == 7 and result.diagnostics["bounds"] == bounds
     policy = result.policy
@@ -105,8 +106,8 @@ def test_box_options_are_checked() -> None:
         RMENT({"bounds": "truncate"})
     with pytest.raises(OptionError, match=re.escape("option 'floor' must lie in (0, 1), got 0.0")):
         RMENT({"floor": 0.0})
-    with pytest.raises(ValueError, match=re.escape("trust='crossfit' is not available for Box")):
-        RMENT({"trust": "crossfit"}).fit(_demos(3, 0, seed=0), _task(), seed=0)
+    with pytest.raises(ValueError, match=re.escape("feature_choice='auto' is not available")):
+        RMENT({"feature_choice": "auto"}).fit(_demos(3, 0, seed=0), _task(), seed=0)
     with pytest.raises(ValueError, match=re.escape("outside the action box")):
         bad = _demos(2, 0, seed=0)
         bad[0] = Trajectory(obs=bad[0].obs, acts=bad[0].acts * 10, infos=None, terminal=False)

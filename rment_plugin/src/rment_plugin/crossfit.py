@@ -28,7 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from rment_plugin.data import StackedDemos
-from rment_plugin.likelihood import InnerFit, WeightedMaxEnt, transition_log_likelihoods
+from rment_plugin.likelihood import InnerFit
+from rment_plugin.model import MAX_ENT, PolicyModel
 
 #: The length rules (see the module docstring).
 LENGTH_RULES = ("average", "total")
@@ -45,6 +46,7 @@ class FitSettings:
             demonstrations; fewer demonstrations mean leave-one-out).
         tol: L-BFGS tolerance.
         max_iter: Most L-BFGS iterations per fit.
+        model: The policy model fitted (the discrete log-linear one by default).
 
     """
 
@@ -53,6 +55,7 @@ class FitSettings:
     folds: int = 5
     tol: float = 1e-6
     max_iter: int = 500
+    model: PolicyModel = MAX_ENT
 
     def __post_init__(self) -> None:
         if self.length not in LENGTH_RULES:
@@ -83,8 +86,14 @@ def fit_policy(
     tally: Tally | None = None,
 ) -> InnerFit:
     """Fit the log-linear policy to the ``trusted`` demonstrations (a boolean mask ``(D,)``)."""
-    problem = WeightedMaxEnt(data, demo_weights(data, trusted, settings.length), settings.l2)
-    fit = problem.solve(start, tol=settings.tol, max_iter=settings.max_iter)
+    fit = settings.model.fit(
+        data,
+        demo_weights(data, trusted, settings.length),
+        settings.l2,
+        start,
+        tol=settings.tol,
+        max_iter=settings.max_iter,
+    )
     if tally is not None:
         tally.fits += 1
         tally.iterations += fit.iterations
@@ -139,7 +148,7 @@ def heldout(
     if not trusted.any():
         raise ValueError("At least one demonstration must be trusted.")
     full = fit_policy(data, trusted, settings, tally=tally)
-    ll = transition_log_likelihoods(data, full.params)
+    ll = settings.model.transition_log_likelihoods(data, full.params)
     members = np.flatnonzero(trusted)
     n_folds = min(settings.folds, len(members))
     if n_folds >= 2:
@@ -149,10 +158,10 @@ def heldout(
             held = folds == k
             fit = fit_policy(data, trusted & ~held, settings, start=full.params, tally=tally)
             rows = held[data.demo]
-            ll[rows] = transition_log_likelihoods(data, fit.params)[rows]
+            ll[rows] = settings.model.transition_log_likelihoods(data, fit.params)[rows]
     else:
         # A single trusted demonstration has no held-out fit: nothing else to learn from.
-        ll[trusted[data.demo]] = -np.log(data.n_actions)
+        ll[trusted[data.demo]] = settings.model.chance(data)
     totals = np.bincount(data.demo, weights=ll, minlength=data.n_demos)
     return HeldOut(totals=totals, full=full)
 

@@ -36,6 +36,14 @@ a wrong demonstration in the states only it visits) and the final policy is
 then fitted at those weights with the policy map and a small L2. Both maps
 are fitted to the trusted demonstrations' states, refitted when the trusted
 set changes.
+
+``Box`` actions (the paper's future-work item) use the linear-Gaussian
+max-ent policy of :mod:`rment_plugin.gaussian`: the same search with a
+closed-form inner fit, a covariance floor (``floor``), the bounds rule
+``bounds`` (``"clip"``, the default, or ``"squash"``) and, for
+``M = "auto"``, the in-sample rule with the uniform density over the action
+box as chance. The cross-fitted rule and ``feature_choice = "auto"`` are
+written for the discrete model and refuse ``Box`` actions for now.
 """
 
 from __future__ import annotations
@@ -291,24 +299,62 @@ class RMENT(Learner):
     def _fit_box(self, demos: Sequence[Trajectory], task: Task, *, seed: int) -> FitResult:
         """RM-ENT with the linear-Gaussian model of ``Box`` actions (:mod:`rment_plugin.gaussian`).
 
-        The paper's problem (``M`` given) or the in-sample automatic rule,
-        solved by the same search as for discrete actions; the state map is
-        refitted to the trusted demonstrations' states until the trusted set
-        repeats, as in :meth:`_paper_problem`. The weights are chosen with
-        ``select_l2`` and the final policy fitted at them with ``l2``.
+        The weights come from the paper's problem (``M`` given), the in-sample
+        rule or the cross-fitted rule, by the same code as for discrete
+        actions with the Gaussian model; the final policy is then fitted at
+        those weights with ``l2``, on the state map fitted to the trusted states.
         """
         options: RMENTOptions = self.options
-        if options.M == "auto" and options.trust == "crossfit":
-            raise ValueError(
-                "RM-ENT option trust='crossfit' is not available for Box actions yet "
-                "(its held-out fits are written for the discrete model); use trust='in-sample' "
-                "or give M."
-            )
         space = task.action_space
         model = GaussianModel(
             space.low.ravel(), space.high.ravel(), bounds=options.bounds, floor=options.floor
         )
         feature_map = _box_features(task, options)
+        mass = options.trusted_mass(len(demos))
+        with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+            if mass is None and options.trust == "crossfit":
+                weights, policy_map, policy_weights, diagnostics = self._crossfit_box(
+                    demos, feature_map, model, seed=seed
+                )
+            else:
+                weights, policy_map, diagnostics = self._box_problem(
+                    demos, feature_map, model, mass, seed=seed
+                )
+                policy_weights = weights
+            policy_data = stack_box_demos(demos, policy_map, model.low, model.high)
+            policy_fit = model.fit(policy_data, policy_weights, options.l2)
+        diagnostics.update(
+            {
+                "M_option": options.M,
+                "bounds": options.bounds,
+                "uniform_score": model.chance(policy_data),
+                "n_transitions": int(len(policy_data.actions)),
+                "n_features": policy_data.n_features,
+                "covariance": policy_fit.params.covariance.tolist(),
+            }
+        )
+        return FitResult(
+            policy=GaussianPolicy(policy_map, policy_fit.params, model, seed),
+            weights=weights,
+            diagnostics=diagnostics,
+        )
+
+    def _box_problem(
+        self,
+        demos: Sequence[Trajectory],
+        feature_map: FeatureMap,
+        model: GaussianModel,
+        mass: float | None,
+        *,
+        seed: int,
+    ) -> tuple[np.ndarray, FeatureMap, dict]:
+        """The paper's problem (or the in-sample rule) with the Gaussian model.
+
+        As in :meth:`_paper_problem`, the state map is refitted to the trusted
+        demonstrations' states and the weights chosen again until the trusted
+        set repeats (at most ``MAX_SOLVES`` times).
+        """
+        options: RMENTOptions = self.options
         settings = SearchSettings(
             l2=options.select_l2,
             tol=options.tol,
@@ -317,40 +363,32 @@ class RMENT(Learner):
             restarts=options.restarts,
             exact_limit=options.exact_limit,
         )
-        mass = options.trusted_mass(len(demos))
+        select_map = (
+            options.select_features
+            if options.select_features is not None
+            else feature_map.coarsened()
+        )
         trusted = np.ones(len(demos), dtype=bool)
         fitted, solves = None, 0
-        with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
-            while solves < MAX_SOLVES:
-                select_map = (
-                    options.select_features
-                    if options.select_features is not None
-                    else feature_map.coarsened()
-                )
-                refitted = select_map.fit(stack_observations(_subset(demos, trusted)))
-                if refitted is fitted:  # a map that does not depend on the data
-                    break
-                fitted = refitted
-                data = stack_box_demos(demos, fitted, model.low, model.high)
-                if mass is None:
-                    solution = solve_auto(data, settings, seed=seed, model=model)
-                else:
-                    solution = solve_top_m(data, mass, settings, seed=seed, model=model)
-                solves += 1
-                if np.array_equal(solution.weights > 0, trusted):
-                    break
-                trusted = solution.weights > 0
-            weights = solution.weights / solution.mass
-            policy_map = feature_map.fit(stack_observations(_subset(demos, weights > 0)))
-            policy_data = stack_box_demos(demos, policy_map, model.low, model.high)
-            policy_fit = model.fit(policy_data, weights, options.l2)
+        while solves < MAX_SOLVES:
+            refitted = select_map.fit(stack_observations(_subset(demos, trusted)))
+            if refitted is fitted:  # a map that does not depend on the data
+                break
+            fitted = refitted
+            data = stack_box_demos(demos, fitted, model.low, model.high)
+            if mass is None:
+                solution = solve_auto(data, settings, seed=seed, model=model)
+            else:
+                solution = solve_top_m(data, mass, settings, seed=seed, model=model)
+            solves += 1
+            if np.array_equal(solution.weights > 0, trusted):
+                break
+            trusted = solution.weights > 0
+        weights = solution.weights / solution.mass
         diagnostics = {
             "M": solution.mass,
-            "M_option": options.M,
             "trust": "in-sample" if mass is None else "given",
-            "bounds": options.bounds,
             "scores": solution.scores.tolist(),
-            "uniform_score": model.chance(data),
             "objective": solution.objective,
             "method": solution.method,
             "starts": solution.starts,
@@ -359,15 +397,53 @@ class RMENT(Learner):
             "inner_fits": solution.inner_fits,
             "swaps": solution.swaps,
             "solves": solves,
-            "n_transitions": int(len(policy_data.actions)),
             "n_select_features": data.n_features,
-            "n_features": policy_data.n_features,
-            "covariance": policy_fit.params.covariance.tolist(),
         }
-        return FitResult(
-            policy=GaussianPolicy(policy_map, policy_fit.params, model, seed),
-            weights=weights,
-            diagnostics=diagnostics,
+        policy_map = feature_map.fit(stack_observations(_subset(demos, weights > 0)))
+        return weights, policy_map, diagnostics
+
+    def _crossfit_box(
+        self,
+        demos: Sequence[Trajectory],
+        feature_map: FeatureMap,
+        model: GaussianModel,
+        *,
+        seed: int,
+    ) -> tuple[np.ndarray, FeatureMap, np.ndarray, dict]:
+        """``M = "auto"`` by the cross-fitted rule (:mod:`rment_plugin.trust`), Gaussian model."""
+        options: RMENTOptions = self.options
+        settings = TrustSettings(
+            fit=FitSettings(
+                l2=options.select_l2, length=options.length, folds=options.folds, model=model
+            ),
+            evidence=options.evidence,
+            split=options.split,
+            split_evidence=options.split_evidence,
+        )
+        trust_map = feature_map.fit(stack_observations(demos))
+        data = stack_box_demos(demos, trust_map, model.low, model.high)
+        trust = crossfit_trust(data, settings, seed=seed)
+        trusted = trust.trusted
+        m = float(trusted.sum())
+        policy_map = feature_map.fit(stack_observations(_subset(demos, trusted)))
+        policy_data = stack_box_demos(demos, policy_map, model.low, model.high)
+        per_step = trust.gains if options.length == "average" else trust.gains / data.lengths
+        diagnostics = {
+            "M": m,
+            "trust": "crossfit",
+            "scores": (per_step + model.chance(data)).tolist(),
+            "gains": trust.gains.tolist(),
+            "split_gain": trust.split_gain,
+            "split_dropped": trust.split_dropped,
+            "rounds": trust.rounds,
+            "inner_fits": trust.inner_fits,
+            "n_select_features": data.n_features,
+        }
+        return (
+            trusted / m,
+            policy_map,
+            demo_weights(policy_data, trusted, options.length),
+            diagnostics,
         )
 
     def _crossfit(

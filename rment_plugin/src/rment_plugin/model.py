@@ -9,7 +9,8 @@ nothing about the task). :class:`PolicyModel` states them;
 :class:`MaxEntModel` is the discrete log-linear model of
 :mod:`rment_plugin.likelihood` and :class:`rment_plugin.gaussian.GaussianModel`
 the one for ``Box`` actions. The top-M step, restarts, enumeration and the
-exchange pass are written once against this interface.
+exchange pass, and the cross-fitted trust rule (:mod:`rment_plugin.crossfit`,
+:mod:`rment_plugin.trust`), are written once against this interface.
 """
 
 from __future__ import annotations
@@ -21,7 +22,12 @@ from typing import Any, Protocol
 import numpy as np
 
 from rment_plugin.data import StackedDemos
-from rment_plugin.likelihood import InnerFit, WeightedMaxEnt, demo_scores
+from rment_plugin.likelihood import (
+    InnerFit,
+    WeightedMaxEnt,
+    demo_scores,
+    transition_log_likelihoods,
+)
 
 
 class PolicyModel(Protocol):
@@ -42,6 +48,10 @@ class PolicyModel(Protocol):
 
     def demo_scores(self, data: StackedDemos, params: Any) -> np.ndarray:
         """Return every demonstration's average log-likelihood ``c_d``, shape ``(D,)``."""
+        ...
+
+    def transition_log_likelihoods(self, data: StackedDemos, params: Any) -> np.ndarray:
+        """Return ``log pi(a_n|s_n)`` of every stacked transition, shape ``(N,)``."""
         ...
 
     def penalty(self, params: Any, l2: float) -> float:
@@ -73,6 +83,10 @@ class MaxEntModel:
     def demo_scores(self, data: StackedDemos, params: np.ndarray) -> np.ndarray:
         """Average log-likelihood per step of each demonstration."""
         return demo_scores(data, params)
+
+    def transition_log_likelihoods(self, data: StackedDemos, params: np.ndarray) -> np.ndarray:
+        """``log pi(a_n|s_n)`` of every transition."""
+        return transition_log_likelihoods(data, params)
 
     def penalty(self, params: np.ndarray, l2: float) -> float:
         """``(l2 / 2) ||Λ||²``."""

@@ -38,14 +38,13 @@ demonstrations equally whatever their length.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from rment_plugin.crossfit import FitSettings, Tally, fit_policy, heldout
 from rment_plugin.data import StackedDemos
-from rment_plugin.likelihood import transition_log_likelihoods
+from rment_plugin.model import PolicyModel
 
 #: Most rounds of the trust iteration and of the two-group hard EM.
 MAX_ROUNDS = 20
@@ -98,8 +97,8 @@ class Trust:
     iterations: int
 
 
-def _gains(data: StackedDemos, totals: np.ndarray, length: str) -> np.ndarray:
-    gain = totals + data.lengths * math.log(data.n_actions)
+def _gains(data: StackedDemos, totals: np.ndarray, length: str, model: PolicyModel) -> np.ndarray:
+    gain = totals - data.lengths * model.chance(data)
     return gain / data.lengths if length == "average" else gain
 
 
@@ -131,7 +130,7 @@ def beats_chance(
     while rounds < MAX_ROUNDS:
         rounds += 1
         totals = heldout(data, trusted, settings.fit, seed=seed, tally=tally).totals
-        gains = _gains(data, totals, settings.fit.length)
+        gains = _gains(data, totals, settings.fit.length, settings.fit.model)
         keep = (gains > threshold) & candidates
         if not keep.any():
             keep[int(np.argmax(np.where(candidates, gains, -np.inf)))] = True
@@ -157,7 +156,7 @@ def two_groups(
     per_step = (
         np.bincount(
             data.demo,
-            weights=transition_log_likelihoods(data, pooled.params),
+            weights=settings.model.transition_log_likelihoods(data, pooled.params),
             minlength=data.n_demos,
         )
         / data.lengths
@@ -170,9 +169,9 @@ def two_groups(
             break
         fit_a = fit_policy(data, group_a, settings, tally=tally)
         fit_b = fit_policy(data, group_b, settings, tally=tally)
-        delta = transition_log_likelihoods(data, fit_b.params) - transition_log_likelihoods(
-            data, fit_a.params
-        )
+        delta = settings.model.transition_log_likelihoods(
+            data, fit_b.params
+        ) - settings.model.transition_log_likelihoods(data, fit_a.params)
         prefers_b = np.bincount(data.demo, weights=delta, minlength=data.n_demos) > 0
         proposal = members & prefers_b
         if np.array_equal(proposal, group_b):
