@@ -199,9 +199,17 @@ def table(rows: list[dict[str, Any]]) -> str:
     keys = sorted(
         {(r["problem"], r["corruption"], r["k"], str(r["M_option"]), r["bounds"]) for r in rows}
     )
+    references = sorted(
+        {(r["problem"], r["random_return"], r["expert_return"]) for r in rows if "return" in r}
+    )
     lines = [
+        f"# {problem}: uniform policy {random:.1f}, expert {expert:.1f} (mean return, "
+        "the same episode seeds)"
+        for problem, random, expert in references
+    ]
+    lines += [
         f"{'problem':<12} {'corruption':<13} {'k':>2} {'M':>4} {'bounds':<6} {'N':>2} "
-        f"{'corr@0':>8} {'clean kept':>10} {'rmse|norm':>10} {'fit s':>6}"
+        f"{'corr@0':>8} {'clean kept':>10} {'rmse|ret':>10} {'fit s':>6}"
     ]
     for problem, corruption, k, m, bounds in keys:
         cell = [
@@ -213,10 +221,11 @@ def table(rows: list[dict[str, Any]]) -> str:
         zero = sum(r["corrupted_at_zero"] for r in cell)
         total = sum(r["corrupted"] for r in cell)
         kept = sum(r["clean_kept"] for r in cell)
-        quality = np.mean([r.get("greedy_rmse", r.get("normalized")) for r in cell])
+        quality = np.mean([r.get("greedy_rmse", r.get("return")) for r in cell])
+        digits = 3 if problem == "synthetic" else 1
         lines.append(
             f"{problem:<12} {corruption:<13} {k:>2} {m:>4} {bounds:<6} {len(cell):>2} "
-            f"{zero:>3}/{total:<4} {kept:>4}/{N_CLEAN * len(cell):<5} {quality:>10.3f} "
+            f"{zero:>3}/{total:<4} {kept:>4}/{N_CLEAN * len(cell):<5} {quality:>10.{digits}f} "
             f"{np.mean([r['fit_seconds'] for r in cell]):>6.2f}"
         )
     return "\n".join(lines)
@@ -237,21 +246,29 @@ def main() -> None:
     parser.add_argument(
         "--corruptions", nargs="+", default=["action-flip", "random-label", "step-noise"]
     )
+    parser.add_argument(
+        "--from-rows", action="store_true", help="rewrite the table from --out's rows.jsonl"
+    )
     args = parser.parse_args()
-    spec = SCRIPTED if args.env is None else plugins.get_env(args.env)
-    rows = synthetic_rows(args.levels, args.seeds)
-    rows += env_rows(spec, args.corruptions, args.levels, args.seeds, args.episodes)
-    args.out.mkdir(parents=True, exist_ok=True)
-    with (args.out / "rows.jsonl").open("w") as handle:
-        for row in rows:
-            handle.write(json.dumps(row) + "\n")
+    rows_file = args.out / "rows.jsonl"
+    if args.from_rows:
+        rows = [json.loads(line) for line in rows_file.read_text().splitlines()]
+    else:
+        spec = SCRIPTED if args.env is None else plugins.get_env(args.env)
+        rows = synthetic_rows(args.levels, args.seeds)
+        rows += env_rows(spec, args.corruptions, args.levels, args.seeds, args.episodes)
+        args.out.mkdir(parents=True, exist_ok=True)
+        with rows_file.open("w") as handle:
+            for row in rows:
+                handle.write(json.dumps(row) + "\n")
     text = table(rows)
     header = (
         f"# python benchmarks/rment_continuous_bounds.py --levels {_join(args.levels)} "
         f"--seeds {_join(args.seeds)} --episodes {args.episodes}"
         + ("" if args.env is None else f" --env {args.env}")
         + " (corr@0: corrupted demonstrations at weight 0; "
-        "rmse|norm: greedy-action RMSE on synthetic, normalized return on the environment)\n"
+        "rmse|ret: greedy-action RMSE on synthetic, mean greedy return on the environment; "
+        "normalized returns are in rows.jsonl)\n"
     )
     (args.out / "table.txt").write_text(header + text + "\n")
     print(header + text)
