@@ -14,6 +14,10 @@ Each is registered in the entry-point group ``harness.corruptions`` (see
 * ``step-noise`` (:mod:`~harness.corruptions.step_noise`): expert states, each
   action wrong with probability ``p``.
 
+Each is defined for ``Discrete`` actions and for bounded ``Box`` actions
+(mirror within the bounds, uniform over the box, clipped Gaussian noise;
+see each module).
+
 The add and replace mechanics, input immutability and the labels live in
 :class:`harness.corruption.Corruption`; :mod:`~harness.corruptions.kinds` holds
 the two kinds (relabel expert states, roll out a wrong policy) and

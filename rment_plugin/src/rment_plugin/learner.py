@@ -250,6 +250,10 @@ class RMENT(Learner):
     ``solves`` (how often the weights were chosen while the feature maps were
     refitted to the trusted demonstrations, at most ``MAX_SOLVES``), and
     ``policy_iterations`` and ``policy_converged`` of the final policy fit.
+    With ``Box`` actions the policy is a
+    :class:`~rment_plugin.policy.GaussianPolicy`, ``uniform_score`` is the
+    uniform density's ``−Σ log(high − low)``, and the diagnostics add
+    ``bounds`` and the fitted ``covariance`` (normalized action units).
     """
 
     Options = RMENTOptions

@@ -57,12 +57,14 @@ class InnerFit:
     """The solution of one inner problem.
 
     Attributes:
-        params: The minimizer ``Λ``, shape ``(K, A)``.
+        params: The minimizer: ``Λ`` of shape ``(K, A)`` here, the model's own
+            parameters for other models (:class:`rment_plugin.gaussian.GaussianParams`).
         value: The objective at ``params``, L2 term included.
         iterations: L-BFGS iterations taken.
         converged: Whether L-BFGS met its tolerance within the iteration limit.
         suboptimality: An upper bound on ``value`` minus the true minimum,
-            ``||∇||² / (2 l2)`` (the objective is ``l2``-strongly convex).
+            ``||∇||² / (2 l2)`` (the objective is ``l2``-strongly convex); 0
+            for a closed-form fit.
 
     """
 
