@@ -15,7 +15,8 @@ case where the rules differ):
   top, it cannot swing it up), 10 clean demonstrations plus ``k`` made by
   the harness corruptions ``action-flip``, ``random-label`` and
   ``step-noise``. RM-ENT uses the linear map (standardized observation and a
-  bias, the class of the expert before saturation). Reported: detection as
+  bias, the class of the expert before saturation), or with ``--features rbf``
+  a 5 x 5 x 5 RBF grid (for choosing the weights too). Reported: detection as
   above, and the greedy policy's mean return over ``--episodes`` episodes,
   normalized by the scripted expert's (greedy) and the uniform policy's
   returns measured here with the same episode seeds. ``--env NAME`` runs a
@@ -47,12 +48,16 @@ from imitation.data.types import Trajectory
 from harness import plugins
 from harness.demos import generate
 from harness.envs.spec import EnvSpec
+from harness.features import LinearFeatures, RBFFeatures
 from harness.policy import BoxPolicy
 from harness.task import Task
 from rment_plugin.learner import RMENT
 
 N_CLEAN = 10
 BOUNDS = ("clip", "squash")
+#: State maps of the environment rows: the linear map (the expert's class
+#: before saturation) or a 5 x 5 x 5 RBF grid (which can represent saturation).
+FEATURES = {"linear": LinearFeatures(), "rbf": RBFFeatures(per_dim=5)}
 
 
 class PDExpert(BoxPolicy):
@@ -145,7 +150,15 @@ def synthetic_rows(levels: list[int], seeds: list[int]) -> list[dict[str, Any]]:
 
 
 def env_rows(
-    spec: EnvSpec, corruptions: list[str], levels: list[int], seeds: list[int], episodes: int
+    spec: EnvSpec,
+    corruptions: list[str],
+    levels: list[int],
+    seeds: list[int],
+    episodes: int,
+    *,
+    features: str = "linear",
+    bounds_rules: tuple[str, ...] = BOUNDS,
+    masses: tuple[Any, ...] = ("auto", N_CLEAN),
 ) -> list[dict[str, Any]]:
     """Rows of a Box-action environment, its returns normalized against the references."""
     space = spec.spaces[1]
@@ -164,10 +177,16 @@ def env_rows(
         for name in corruptions:
             for k in levels:
                 data = plugins.make_corruption(name).apply(clean, spec, k, seed=seed)
-                for bounds in BOUNDS:
-                    for m in ("auto", N_CLEAN):
+                for bounds in bounds_rules:
+                    for m in masses:
                         start = time.perf_counter()
-                        options = {"M": m, "bounds": bounds, "feature_choice": "linear"}
+                        feature_map = FEATURES[features]
+                        options = {
+                            "M": m,
+                            "bounds": bounds,
+                            "features": feature_map,
+                            "select_features": feature_map,
+                        }
                         fit = RMENT(options).fit(data.trajectories, task, seed=seed)
                         seconds = time.perf_counter() - start
                         returns = spec.evaluate(
@@ -176,7 +195,9 @@ def env_rows(
                         mean = float(returns.mean())
                         rows.append(
                             {
-                                "problem": spec.name,
+                                "problem": spec.name
+                                if features == "linear"
+                                else f"{spec.name}/{features}",
                                 "corruption": name,
                                 "k": k,
                                 "seed": seed,
@@ -246,6 +267,10 @@ def main() -> None:
     parser.add_argument(
         "--corruptions", nargs="+", default=["action-flip", "random-label", "step-noise"]
     )
+    parser.add_argument("--features", choices=sorted(FEATURES), default="linear")
+    parser.add_argument("--bounds", nargs="+", choices=BOUNDS, default=list(BOUNDS))
+    parser.add_argument("--masses", nargs="+", default=["auto", str(N_CLEAN)])
+    parser.add_argument("--no-synthetic", action="store_true")
     parser.add_argument(
         "--from-rows", action="store_true", help="rewrite the table from --out's rows.jsonl"
     )
@@ -255,8 +280,17 @@ def main() -> None:
         rows = [json.loads(line) for line in rows_file.read_text().splitlines()]
     else:
         spec = SCRIPTED if args.env is None else plugins.get_env(args.env)
-        rows = synthetic_rows(args.levels, args.seeds)
-        rows += env_rows(spec, args.corruptions, args.levels, args.seeds, args.episodes)
+        rows = [] if args.no_synthetic else synthetic_rows(args.levels, args.seeds)
+        rows += env_rows(
+            spec,
+            args.corruptions,
+            args.levels,
+            args.seeds,
+            args.episodes,
+            features=args.features,
+            bounds_rules=tuple(args.bounds),
+            masses=tuple(m if m == "auto" else int(m) for m in args.masses),
+        )
         args.out.mkdir(parents=True, exist_ok=True)
         with rows_file.open("w") as handle:
             for row in rows:
@@ -266,6 +300,9 @@ def main() -> None:
         f"# python benchmarks/rment_continuous_bounds.py --levels {_join(args.levels)} "
         f"--seeds {_join(args.seeds)} --episodes {args.episodes}"
         + ("" if args.env is None else f" --env {args.env}")
+        + f" --features {args.features} --bounds {' '.join(args.bounds)}"
+        + f" --masses {' '.join(args.masses)} --corruptions {' '.join(args.corruptions)}"
+        + (" --no-synthetic" if args.no_synthetic else "")
         + " (corr@0: corrupted demonstrations at weight 0; "
         "rmse|ret: greedy-action RMSE on synthetic, mean greedy return on the environment; "
         "normalized returns are in rows.jsonl)\n"
