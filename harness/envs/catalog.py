@@ -3,11 +3,18 @@
 Horizons are Gymnasium's own time limits. Feature maps are the defaults for
 linear learners: one-hot cells for the grid, RBFs for MountainCar's two state
 dimensions, random Fourier features for the higher-dimensional states.
+
+The ``seals-`` entries are fixed-horizon twins of CartPole, MountainCar and
+Acrobot (:mod:`harness.envs.fixed_horizon` says what they change): every
+episode lasts the horizon, so ending early leaks nothing to a learner. They
+keep their twin's feature map and reuse its trained expert
+(:data:`harness.envs.experts.SHARED_EXPERTS`): spaces, dynamics and initial
+states are the twin's.
 """
 
 from __future__ import annotations
 
-from harness.envs import gridworld
+from harness.envs import fixed_horizon, gridworld
 from harness.envs.spec import EnvSpec
 from harness.features import FourierFeatures, OneHotFeatures, RBFFeatures
 
@@ -64,5 +71,44 @@ LUNARLANDER = EnvSpec(
     episode_end="success",
 )
 
+SEALS_CARTPOLE = EnvSpec(
+    name="seals-cartpole",
+    gym_id="seals:seals/CartPole-v0",
+    horizon=500,
+    description="CartPole that never ends: +1 per step while upright and on track, else 0.",
+    expert=_TRAINED_EXPERT,
+    features=FourierFeatures(),
+    episode_end="horizon",
+)
+
+SEALS_MOUNTAINCAR = EnvSpec(
+    name="seals-mountaincar",
+    gym_id="seals:seals/MountainCar-v0",
+    horizon=200,
+    description="MountainCar of fixed length: -1 per step, then reward 0 at the flag until 200.",
+    expert=_TRAINED_EXPERT,
+    features=RBFFeatures(),
+    episode_end="horizon",
+)
+
+SEALS_ACROBOT = EnvSpec(
+    name="seals-acrobot",
+    gym_id=f"harness.envs.fixed_horizon:{fixed_horizon.ACROBOT_ID}",
+    horizon=fixed_horizon.ACROBOT_HORIZON,
+    description="Acrobot of fixed length: -1 per step, then reward 0 above the line until 500.",
+    expert=_TRAINED_EXPERT,
+    features=FourierFeatures(),
+    episode_end="horizon",
+)
+
 #: Every built-in environment, in ``harness list`` order.
-BUILTIN = (GRIDWORLD, CARTPOLE, MOUNTAINCAR, ACROBOT, LUNARLANDER)
+BUILTIN = (
+    GRIDWORLD,
+    CARTPOLE,
+    MOUNTAINCAR,
+    ACROBOT,
+    LUNARLANDER,
+    SEALS_CARTPOLE,
+    SEALS_MOUNTAINCAR,
+    SEALS_ACROBOT,
+)

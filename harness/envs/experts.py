@@ -45,12 +45,30 @@ if TYPE_CHECKING:  # SB3 imports torch; keep catalog imports light.
     from harness.envs.spec import EnvSpec
 
 #: Bar of ``harness expert check``: the least greedy mean return over 100 episodes.
+#: The fixed-horizon twins keep their twin's bar: the absorbing state pays 0, so
+#: an episode's return is the twin's (measured: -106.67 and -80.30 on 100 seed-0
+#: episodes of either MountainCar and either Acrobot), and CartPole's 500 steps
+#: upright still earn 500.
 BARS: Mapping[str, float] = {
     "gridworld": -8.0,
     "cartpole": 475.0,
     "mountaincar": -110.0,
     "acrobot": -90.0,
     "lunarlander": 200.0,
+    "seals-cartpole": 475.0,
+    "seals-mountaincar": -110.0,
+    "seals-acrobot": -90.0,
+}
+
+#: Environments that load another environment's trained expert: the fixed-horizon
+#: twins, whose observation shape, action space, dynamics and initial states are
+#: their twin's. (The absorbing steps after the goal ignore the actions; seals'
+#: CartPole only wraps the pole angle and widens the declared bounds, past
+#: where an upright pole goes.)
+SHARED_EXPERTS: Mapping[str, str] = {
+    "seals-cartpole": "cartpole",
+    "seals-mountaincar": "mountaincar",
+    "seals-acrobot": "acrobot",
 }
 
 Algorithm = Literal["ppo", "trpo"]
@@ -248,8 +266,8 @@ def load_trained(name: str, seed: int = 0, folder: Path | None = None) -> SB3Exp
 
 
 def load_expert(spec: EnvSpec, seed: int) -> SB3Expert:
-    """Expert factory of the trained environments' catalog entries."""
-    return load_trained(spec.name, seed)
+    """Expert factory of the trained environments' catalog entries (see :data:`SHARED_EXPERTS`)."""
+    return load_trained(SHARED_EXPERTS.get(spec.name, spec.name), seed)
 
 
 def evaluate_expert(

@@ -19,6 +19,14 @@ EXPECTED = {
     "mountaincar": ("MountainCar-v0", 200, RBFFeatures, "success"),
     "acrobot": ("Acrobot-v1", 500, FourierFeatures, "success"),
     "lunarlander": ("LunarLander-v2", 1000, FourierFeatures, "success"),
+    "seals-cartpole": ("seals:seals/CartPole-v0", 500, FourierFeatures, "horizon"),
+    "seals-mountaincar": ("seals:seals/MountainCar-v0", 200, RBFFeatures, "horizon"),
+    "seals-acrobot": (
+        "harness.envs.fixed_horizon:harness/FixedHorizonAcrobot-v1",
+        500,
+        FourierFeatures,
+        "horizon",
+    ),
 }
 
 
