@@ -56,3 +56,21 @@ def test_full_extends_paper() -> None:
         "step-noise",
     }
     assert {j.corruption for j in full if j.env == "simple-spread"} == {"none", "traitor"}
+
+
+def test_robust_is_fixed_horizon_with_controls_for_every_learner() -> None:
+    jobs = load_suite("robust").jobs()
+    assert len(jobs) == 6400
+    assert {j.env for j in jobs} == {
+        "seals-mountaincar", "seals-cartpole", "seals-acrobot", "lunarlander", "gridworld",
+    }  # fmt: skip
+    labels = {"rment", "rment-m10", "bc", "fem", "gtal", "rpil", "ileed", "bcnd"}
+    assert {j.label for j in jobs} == labels
+    assert {j.corruption for j in jobs if j.n_clean} == {
+        "none", "action-flip", "random", "structured-adversary", "random-label", "step-noise",
+    }  # fmt: skip
+    controls = [j for j in jobs if j.n_clean == 0]
+    # One per label, env and seed: 10 random rollouts and nothing else.
+    assert len(controls) == 8 * 5 * 5
+    assert {(j.corruption, j.n_corrupted) for j in controls} == {("random", 10)}
+    assert Counter(j.label for j in controls) == dict.fromkeys(labels, 25)
