@@ -66,3 +66,42 @@ LUNARLANDER = EnvSpec(
 
 #: Every built-in environment, in ``harness list`` order.
 BUILTIN = (GRIDWORLD, CARTPOLE, MOUNTAINCAR, ACROBOT, LUNARLANDER)
+
+# Box-action environments (issue 15). Their experts are SAC agents with a
+# squashed Gaussian policy; their feature maps follow the discrete versions'
+# reasoning: RBFs for MountainCar's two state dimensions, random Fourier
+# features for Pendulum's (cos, sin, velocity) and the lander's eight.
+
+PENDULUM = EnvSpec(
+    name="pendulum",
+    gym_id="Pendulum-v1",
+    horizon=200,
+    description="Swing a pendulum up and hold it with a torque in [-2, 2]; fixed 200 steps.",
+    expert=_TRAINED_EXPERT,
+    features=FourierFeatures(),
+    episode_end="horizon",
+)
+
+MOUNTAINCAR_CONTINUOUS = EnvSpec(
+    name="mountaincar-continuous",
+    gym_id="MountainCarContinuous-v0",
+    horizon=999,
+    description="Drive the underpowered car up the hill with a force in [-1, 1]; +100 at the flag.",
+    expert=_TRAINED_EXPERT,
+    features=RBFFeatures(),
+    episode_end="success",
+)
+
+LUNARLANDER_CONTINUOUS = EnvSpec(
+    name="lunarlander-continuous",
+    gym_id="LunarLander-v2",
+    horizon=1000,
+    description="Land the Box2D lander on the pad with two continuous engine throttles.",
+    expert=_TRAINED_EXPERT,
+    features=FourierFeatures(),
+    episode_end="success",
+    make_kwargs={"continuous": True},
+)
+
+#: The Box-action environments, in ``harness list`` order after :data:`BUILTIN`.
+CONTINUOUS = (PENDULUM, MOUNTAINCAR_CONTINUOUS, LUNARLANDER_CONTINUOUS)

@@ -4,7 +4,8 @@ A :class:`Recipe` fixes the algorithm, every hyperparameter and the seed; the
 values follow rl-baselines3-zoo's tuned settings for these environments.
 :func:`train` runs one and writes the files :mod:`harness.envs.experts` loads
 (``<env>.zip`` and its run record ``<env>.json``). ``harness expert train ENV``
-calls it; users and CI never retrain.
+calls it; users and CI never retrain. A run too long for one sitting trains
+in chunks from a checkpoint folder (:mod:`harness.envs.expert_checkpoints`).
 """
 
 from __future__ import annotations
@@ -38,11 +39,13 @@ class Recipe:
 
     Attributes:
         env: Registry name of the environment.
-        algo: ``"ppo"`` (stable-baselines3) or ``"trpo"`` (sb3-contrib).
+        algo: ``"ppo"`` or ``"sac"`` (stable-baselines3), ``"trpo"`` or ``"tqc"``
+            (sb3-contrib).
         n_timesteps: Total environment steps of training.
         n_envs: Parallel training environments (``DummyVecEnv``, one process).
-        hyperparams: Keyword arguments of the algorithm's constructor; a value
-            ``"lin_X"`` is a schedule decaying linearly from ``X`` to 0.
+        hyperparams: Keyword arguments of the algorithm's constructor (JSON
+            values; ``policy_kwargs`` is a dict); a value ``"lin_X"`` is a
+            schedule decaying linearly from ``X`` to 0.
         normalize: Whether training wraps the environments in ``VecNormalize``
             (observations and rewards; rewards are discounted with ``gamma``).
         seed: Seed of the agent and of the training environments.
@@ -107,9 +110,52 @@ RECIPES: Mapping[str, Recipe] = {
             "ent_coef": 0.01,
         },
     ),
+    # Box actions: the zoo's SAC settings (hyperparams/sac.yml), one environment.
+    "pendulum": Recipe(
+        env="pendulum",
+        algo="sac",
+        n_timesteps=20_000,
+        n_envs=1,
+        hyperparams={"learning_rate": 1e-3},
+    ),
+    "mountaincar-continuous": Recipe(
+        env="mountaincar-continuous",
+        algo="sac",
+        n_timesteps=50_000,
+        n_envs=1,
+        hyperparams={
+            "learning_rate": 3e-4,
+            "buffer_size": 50_000,
+            "batch_size": 512,
+            "ent_coef": 0.1,
+            "train_freq": 32,
+            "gradient_steps": 32,
+            "gamma": 0.9999,
+            "tau": 0.01,
+            "learning_starts": 0,
+            "use_sde": True,
+            "policy_kwargs": {"log_std_init": -3.67, "net_arch": [64, 64]},
+        },
+    ),
+    "lunarlander-continuous": Recipe(
+        env="lunarlander-continuous",
+        algo="sac",
+        n_timesteps=500_000,
+        n_envs=1,
+        hyperparams={
+            "learning_rate": "lin_7.3e-4",
+            "buffer_size": 1_000_000,
+            "batch_size": 256,
+            "ent_coef": "auto",
+            "gamma": 0.99,
+            "tau": 0.01,
+            "train_freq": 1,
+            "gradient_steps": 1,
+            "learning_starts": 10_000,
+            "policy_kwargs": {"net_arch": [400, 300]},
+        },
+    ),
 }
-
-#: Package-data folder of the trained experts.
 
 
 def _hyperparams(recipe: Recipe) -> dict[str, Any]:
@@ -137,7 +183,10 @@ def train(
     folder: Path | None = None,
     verbose: int = 0,
     eval_episodes: int = 100,
-) -> dict[str, Any]:
+    checkpoint: Path | None = None,
+    checkpoint_every: int = 25_000,
+    stop_at: int | None = None,
+) -> dict[str, Any] | None:
     """Train the expert of ``spec`` by its recipe and write its zip and run record.
 
     Args:
@@ -148,9 +197,16 @@ def train(
         verbose: stable-baselines3 verbosity (1 logs every update).
         eval_episodes: Episodes of the greedy and the sampled evaluation
             recorded under ``"evaluation"``.
+        checkpoint: Folder of a resumable run (off-policy recipes only): the
+            run resumes from it if it holds a checkpoint, and saves one every
+            ``checkpoint_every`` steps. ``None`` trains in one go.
+        checkpoint_every: Steps between checkpoints.
+        stop_at: Stop (after checkpointing) once this many steps are done,
+            even if the recipe asks for more; needs ``checkpoint``.
 
     Returns:
-        The run record written next to the model.
+        The run record written next to the model, or ``None`` when the run
+        stopped at ``stop_at`` before the recipe's step count.
 
     """
     import sb3_contrib
@@ -160,6 +216,8 @@ def train(
     from stable_baselines3.common.vec_env import VecNormalize
 
     recipe = recipe or RECIPES[spec.name]
+    if stop_at is not None and checkpoint is None:
+        raise ValueError("stop_at needs a checkpoint folder to resume from.")
     # One thread: the result does not depend on the machine's core count and
     # training leaves the other cores to the rest of the machine.
     torch.set_num_threads(1)
@@ -174,9 +232,17 @@ def train(
         verbose=verbose,
         **_hyperparams(recipe),
     )
-    start = time.perf_counter()
-    model.learn(total_timesteps=recipe.n_timesteps)
-    seconds = time.perf_counter() - start
+    if checkpoint is None:
+        start = time.perf_counter()
+        model.learn(total_timesteps=recipe.n_timesteps)
+        seconds = time.perf_counter() - start
+    else:
+        model, seconds = _learn_in_chunks(
+            model, venv, recipe, checkpoint / spec.name, checkpoint_every, stop_at
+        )
+        if model.num_timesteps < recipe.n_timesteps:
+            venv.close()
+            return None
     normalization = None
     if isinstance(venv, VecNormalize):
         rms = venv.obs_rms
@@ -192,6 +258,8 @@ def train(
         "policy": "MlpPolicy",
         "train_seconds": round(seconds, 1),
         "torch_threads": 1,
+        # A chunked run restarts its training episode at every checkpoint.
+        "checkpoint_every": None if checkpoint is None else checkpoint_every,
         "versions": {
             "stable_baselines3": stable_baselines3.__version__,
             "sb3_contrib": sb3_contrib.__version__,
@@ -212,3 +280,53 @@ def train(
     record_path.with_suffix(".json.tmp").replace(record_path)
     load_model.cache_clear()
     return record
+
+
+def _learn_in_chunks(
+    model: Any,
+    venv: Any,
+    recipe: Recipe,
+    folder: Path,
+    every: int,
+    stop_at: int | None,
+) -> tuple[Any, float]:
+    """Train ``model`` from the checkpoint in ``folder`` (if any), saving one every ``every`` steps.
+
+    Returns the agent and the training seconds of the whole run so far.
+    """
+    from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+    from harness.envs import expert_checkpoints
+
+    if not isinstance(model, OffPolicyAlgorithm):
+        raise ValueError(f"Resumable training needs an off-policy recipe, not {recipe.algo!r}.")
+    paths = expert_checkpoints.CheckpointPaths.of(folder, recipe.env)
+    seconds = 0.0
+    if paths.exists():
+        # The schedules are rebuilt from the recipe instead of unpickled.
+        schedules = {
+            key: value for key, value in _hyperparams(recipe).items() if key == "learning_rate"
+        }
+        model = algorithm_class(recipe.algo).load(
+            paths.model, env=venv, device="cpu", custom_objects=schedules
+        )
+        seconds = expert_checkpoints.restore(model, paths)["train_seconds"]
+        model.set_random_seed(recipe.seed + model.num_timesteps)
+        venv.seed(recipe.seed + model.num_timesteps)
+    target = recipe.n_timesteps if stop_at is None else min(stop_at, recipe.n_timesteps)
+    while model.num_timesteps < target:
+        steps = min(every, target - model.num_timesteps)
+        start = time.perf_counter()
+        # Counting against the recipe's total keeps the learning-rate schedule
+        # on the whole run; the callback ends this chunk after `steps` steps.
+        model.learn(
+            total_timesteps=recipe.n_timesteps - model.num_timesteps,
+            reset_num_timesteps=False,
+            callback=expert_checkpoints.StopAfter(steps),
+        )
+        seconds += time.perf_counter() - start
+        # The stopping step was not stored: restart at a fresh episode (the
+        # interrupted one stays in the buffer as a truncated episode).
+        model._last_obs = None
+        expert_checkpoints.save(model, paths, seconds)
+    return model, seconds

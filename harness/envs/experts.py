@@ -1,7 +1,9 @@
 """Loading the trained experts of the classic-control and Box2D environments, and checking them.
 
 Each expert is a stable-baselines3 agent (PPO, or sb3-contrib's TRPO like the
-paper's experts) with a stochastic categorical policy, trained by its recipe
+paper's experts) with a stochastic categorical policy, or for Box actions a SAC
+(stable-baselines3) or TQC (sb3-contrib) agent with a tanh-squashed Gaussian
+policy, trained by its recipe
 (:mod:`harness.envs.expert_training`). This module loads them: the trained
 files ship as package data in ``harness/envs/experts/``:
 
@@ -18,11 +20,12 @@ expert's greedy 100-episode mean to its bar (:data:`BARS`).
 
 The expert's randomness: :meth:`SB3Expert.predict` with ``deterministic=False``
 samples from the policy's action distribution with the expert's own NumPy
-generator (categorical policies, all of the built-in ones), or with torch's
-generator reseeded from it inside ``fork_rng`` (other distributions). The
-same seed therefore gives the same actions, whatever else the process does
-with global random state. Greedy actions are the most probable ones, as in
-stable-baselines3.
+generator (categorical policies and the squashed Gaussians of SAC and TQC,
+with or without gSDE), or with torch's generator reseeded from it inside
+``fork_rng`` (other distributions). The same seed therefore gives the same
+actions, whatever else the process does with global random state. Greedy
+actions are stable-baselines3's deterministic ones: the most probable action of
+a categorical policy, the squashed mean of a Gaussian one.
 """
 
 from __future__ import annotations
@@ -51,9 +54,11 @@ BARS: Mapping[str, float] = {
     "mountaincar": -110.0,
     "acrobot": -90.0,
     "lunarlander": 200.0,
+    "pendulum": -200.0,
+    "mountaincar-continuous": 90.0,
 }
 
-Algorithm = Literal["ppo", "trpo"]
+Algorithm = Literal["ppo", "trpo", "sac", "tqc"]
 
 
 EXPERTS_PACKAGE = "harness.envs"
@@ -126,7 +131,7 @@ class SB3Expert(Policy):
         return obs if self.normalization is None else self.normalization(obs)
 
     def greedy(self, observations: np.ndarray) -> np.ndarray:
-        """Return the agent's greedy actions (the most probable for categorical policies)."""
+        """Return the agent's greedy actions (most probable, or the squashed Gaussian mean)."""
         obs = self._normalized(observations)
         logits = self._categorical_logits(obs)
         if logits is None:
@@ -138,7 +143,10 @@ class SB3Expert(Policy):
         obs = self._normalized(observations)
         logits = self._categorical_logits(obs)
         if logits is None:
-            return self._sample_generic(obs)
+            gaussian = self._squashed_gaussian(obs)
+            if gaussian is None:
+                return self._sample_generic(obs)
+            return self._sample_squashed(*gaussian)
         # Inverse-CDF sampling of softmax(logits) on the unnormalized CDF:
         # harness.policy.sample_actions normalizes first, which rounds
         # differently and would change the committed demonstrations and results.
@@ -171,6 +179,40 @@ class SB3Expert(Policy):
             latent = policy.mlp_extractor.forward_actor(policy.pi_features_extractor(x))
             return policy.action_net(latent).numpy().astype(np.float64)
 
+    def _squashed_gaussian(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return the pre-squash mean and deviation of a SAC or TQC actor, else ``None``.
+
+        With gSDE the exploration noise is ``latent · E`` with ``E ~ N(0, std²)``,
+        so each action's marginal is a Gaussian of variance ``latent² · std²``;
+        sampling it per step (rather than holding one ``E`` for many steps, as
+        gSDE does while training) gives the policy's own action distribution.
+        """
+        import torch
+        from stable_baselines3.common.preprocessing import preprocess_obs
+
+        # SAC's and TQC's actors (two classes, one interface) always squash with tanh.
+        actor = getattr(self.model, "actor", None)
+        if not hasattr(actor, "get_action_dist_params"):
+            return None
+        space = self.model.observation_space
+        batch = torch.as_tensor(obs.reshape(-1, *space.shape))
+        with torch.no_grad():
+            mean, log_std, kwargs = actor.get_action_dist_params(
+                preprocess_obs(batch, space, normalize_images=actor.normalize_images)
+            )
+            normal = actor.action_dist.proba_distribution(mean, log_std, **kwargs).distribution
+            return (
+                normal.mean.numpy().astype(np.float64),
+                normal.stddev.numpy().astype(np.float64),
+            )
+
+    def _sample_squashed(self, mean: np.ndarray, std: np.ndarray) -> np.ndarray:
+        space = self.model.action_space
+        squashed = np.tanh(mean + std * self.rng.standard_normal(mean.shape))
+        # SB3's unscale_action: the tanh's [-1, 1] onto the Box bounds.
+        actions = space.low + 0.5 * (squashed + 1.0) * (space.high - space.low)
+        return actions.astype(space.dtype)
+
     def _sample_generic(self, obs: np.ndarray) -> np.ndarray:
         import torch
 
@@ -190,7 +232,15 @@ def algorithm_class(algo: Algorithm) -> type[BaseAlgorithm]:
         from sb3_contrib import TRPO
 
         return TRPO
-    raise ValueError(f"Unknown expert algorithm {algo!r}; expected 'ppo' or 'trpo'.")
+    if algo == "sac":
+        from stable_baselines3 import SAC
+
+        return SAC
+    if algo == "tqc":
+        from sb3_contrib import TQC
+
+        return TQC
+    raise ValueError(f"Unknown expert algorithm {algo!r}; expected 'ppo', 'trpo', 'sac' or 'tqc'.")
 
 
 def expert_paths(name: str, folder: Path | None = None) -> tuple[Path, Path]:

@@ -15,6 +15,10 @@ simplex over ``[phi, -phi]`` (GTAL). Each iteration:
 3. refit the reward: the adversary's best response to the gap between the
    expert's feature expectation and that batch's.
 
+Box actions work the same way: TRPO (or PPO) trains a diagonal-Gaussian
+policy of the same network shape, and the linear reward is over the
+continuous features of :class:`~harness.learners.linear_cost.BoxLinearCostFeatures`.
+
 The true environment returns of the training episodes are recorded per
 iteration, so a learning curve (return against environment steps) comes
 with every fit; the steps used are the fit's ``env_steps``.
@@ -34,8 +38,14 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from harness.learner import FitResult, Learner
 from harness.learners.inner_loop import InnerLoopSettings, make_inner_loop
-from harness.learners.linear_cost import LinearCostFeatures, LinearReward, RunningShift
-from harness.learners.policies import SoftmaxPolicy, Standardization, actor_critic_kwargs
+from harness.learners.linear_cost import (
+    BoxLinearCostFeatures,
+    LinearCostFeatures,
+    LinearReward,
+    RunningShift,
+    cost_features,
+)
+from harness.learners.policies import Standardization, actor_critic_kwargs, fitted_policy
 from harness.learners.reward_classes import (
     L2Ball,
     MultiplicativeWeights,
@@ -103,7 +113,7 @@ class _ApprenticeshipCallback(BaseCallback):
 
     def __init__(
         self,
-        features: LinearCostFeatures,
+        features: LinearCostFeatures | BoxLinearCostFeatures,
         expert_expectation: np.ndarray,
         reward_class: RewardClass,
         weights: np.ndarray,
@@ -133,7 +143,8 @@ class _ApprenticeshipCallback(BaseCallback):
     def _on_rollout_end(self) -> None:
         buffer = self.model.rollout_buffer
         obs = buffer.observations.reshape((-1, *self.features.observation_space.shape))
-        gap = self.expert_expectation - self.features.expectation(obs, buffer.actions.reshape(-1))
+        acts = buffer.actions.reshape(len(obs), -1)
+        gap = self.expert_expectation - self.features.expectation(obs, acts)
         self.curve["env_steps"].append(int(self.model.num_timesteps))
         self.curve["mean_return"].append(float(np.mean(self._returns)) if self._returns else None)
         self.curve["episodes"].append(len(self._returns))
@@ -159,7 +170,7 @@ class Apprenticeship(Learner, abc.ABC):
 
         opts = self.options
         name = type(self).__name__
-        n_actions = require_supported_spaces(task, name)
+        require_supported_spaces(task, name, box_actions=True)
         rng = np.random.default_rng(seed)
         if opts.min_iterations < 1:
             raise ValueError(f"min_iterations must be >= 1, got {opts.min_iterations}.")
@@ -181,7 +192,7 @@ class Apprenticeship(Learner, abc.ABC):
 
         obs, acts = demo_transitions(demos, task, subsample=opts.subsample, rng=rng)
         standardization = Standardization.fit(obs, task.observation_space)
-        features = LinearCostFeatures(task.observation_space, standardization, n_actions)
+        features = cost_features(task.observation_space, standardization, task.action_space)
         reward_class = self.reward_class()
         weights = reward_class.initial(features.dim, rng)
         reward = LinearReward(
@@ -209,7 +220,7 @@ class Apprenticeship(Learner, abc.ABC):
                 model.learn(total_timesteps=iterations * batch, callback=callback)
         finally:
             venv.close()
-        policy = SoftmaxPolicy.from_actor_critic(model.policy, standardization, seed)
+        policy = fitted_policy(model.policy, standardization, seed)
         return FitResult(
             policy=policy,
             env_steps=int(model.num_timesteps),

@@ -23,6 +23,12 @@ CartPole, MountainCar and Acrobot.
 A learning curve comes with every fit: the log-likelihood and accuracy
 (share of pairs whose greedy action is the demonstrated one) on the training
 pairs every ``check_every`` batches and after the last.
+
+For a ``Box`` action space the policy is the same network giving the mean of
+a diagonal Gaussian with a learned log standard deviation
+(:class:`~harness.learners.policies.GaussianPolicy`); BC then maximizes the
+Gaussian log-likelihood with the same budget, and the curve's accuracy is
+replaced by the mean squared error of the (unclipped) mean action.
 """
 
 from __future__ import annotations
@@ -32,11 +38,12 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import gymnasium as gym
 import numpy as np
 import torch
 
 from harness.learner import FitResult, Learner
-from harness.learners.policies import SoftmaxPolicy, Standardization, make_actor_critic
+from harness.learners.policies import Standardization, fitted_policy, make_actor_critic
 from harness.learners.transitions import demo_transitions, require_supported_spaces
 from harness.task import Task
 
@@ -93,8 +100,20 @@ def _fit_scores(
     return float(log_prob.mean()), float(np.mean(greedy == acts))
 
 
+def _gaussian_fit_scores(
+    policy: ActorCriticPolicy, obs: np.ndarray, acts: np.ndarray
+) -> tuple[float, float]:
+    """Return the mean Gaussian log-likelihood of ``acts`` and the mean's squared error."""
+    with torch.no_grad():
+        obs_tensor, _ = policy.obs_to_tensor(obs)
+        distribution = policy.get_distribution(obs_tensor)
+        log_prob = distribution.log_prob(torch.as_tensor(acts))
+        mean = distribution.distribution.mean.numpy()
+    return float(log_prob.mean()), float(np.mean((mean - acts) ** 2))
+
+
 class BC(Learner):
-    """Behavioural cloning (imitation's BC) with the paper's softmax policy, 1001 batches."""
+    """Behavioural cloning (imitation's BC) with the paper's softmax (or Gaussian) policy."""
 
     Options = BCOptions
 
@@ -104,7 +123,7 @@ class BC(Learner):
         from stable_baselines3.common.logger import Logger
 
         opts = self.options
-        require_supported_spaces(task, "BC")
+        require_supported_spaces(task, "BC", box_actions=True)
         if opts.n_batches < 1 or opts.check_every < 1:
             raise ValueError(
                 f"n_batches and check_every must be >= 1, got {opts.n_batches} and "
@@ -131,7 +150,11 @@ class BC(Learner):
             custom_logger=HierarchicalLogger(Logger(None, []), []),
         )
 
-        curve: dict[str, list[float]] = {"batches": [], "log_likelihood": [], "accuracy": []}
+        if isinstance(task.action_space, gym.spaces.Box):
+            scores, second = _gaussian_fit_scores, "mean_squared_error"
+        else:
+            scores, second = _fit_scores, "accuracy"
+        curve: dict[str, list[float]] = {"batches": [], "log_likelihood": [], second: []}
         steps = 0
 
         def record() -> None:
@@ -139,16 +162,16 @@ class BC(Learner):
             steps += 1
             if (steps - 1) % opts.check_every and steps != opts.n_batches:
                 return
-            log_likelihood, accuracy = _fit_scores(trainer.policy, obs, acts)
+            log_likelihood, fit = scores(trainer.policy, obs, acts)
             curve["batches"].append(steps)
             curve["log_likelihood"].append(log_likelihood)
-            curve["accuracy"].append(accuracy)
+            curve[second].append(fit)
 
         with warnings.catch_warnings():
             # imitation's BC logs its first batch's loss tensors with float(); harmless.
             warnings.filterwarnings("ignore", "Converting a tensor with requires_grad", UserWarning)
             trainer.train(n_batches=opts.n_batches, on_batch_end=record, progress_bar=False)
         return FitResult(
-            policy=SoftmaxPolicy.from_actor_critic(trainer.policy, standardization, seed),
+            policy=fitted_policy(trainer.policy, standardization, seed),
             diagnostics={"train_pairs": len(acts), "batches": steps, "learning_curve": curve},
         )

@@ -25,6 +25,12 @@ continuation of the previous one. Departures: no validation snapshot (the
 weighted objective has no clean held-out set to select on), and every policy
 sees all pairs (the paper also describes training each policy on its own
 share of the data).
+
+Discrete actions only, for now: the paper defines BCND for continuous
+actions too (its MuJoCo experiments weight pairs by the ensemble's Gaussian
+density), but this implementation's ensemble is a softmax one
+(:mod:`harness.learners.tanh_ensemble`); a continuous task raises an error
+naming the space.
 """
 
 from __future__ import annotations

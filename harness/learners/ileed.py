@@ -29,6 +29,11 @@ uses minibatches of pairs (the reference takes full-batch steps, which would
 cost a pass over every pair per step); the likelihood is evaluated in log
 space; the optional latent-transition loss is not implemented; the restarts
 train side by side (:mod:`harness.learners.tanh_ensemble`).
+
+Discrete actions only: the paper's model is over discrete actions (the
+non-expert plays uniformly among the ``|A| - 1`` others, and its experiments
+are MiniGrid, Chess and Connect4); a continuous task raises an error naming
+the space.
 """
 
 from __future__ import annotations

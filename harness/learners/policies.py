@@ -3,13 +3,18 @@
 Ho et al. (2016), whose settings the RM-ENT paper reuses, give BC, FEM and
 GTAL the same policy: observations standardized with the expert data's mean
 and standard deviation (fixed, never updated), two hidden layers of 100 tanh
-units, and a softmax over the discrete actions.
+units, and a softmax over the discrete actions. For a ``Box`` action space
+the same network gives the mean of a diagonal Gaussian with a learned,
+state-independent log standard deviation (stable-baselines3's
+``DiagGaussianDistribution``, as Ho et al. use for MuJoCo), and actions are
+clipped to the bounds when played, as SB3's ``predict`` clips them
+(:class:`GaussianPolicy`).
 
 Training uses a stable-baselines3 ``ActorCriticPolicy`` built with
 :func:`actor_critic_kwargs` (imitation's BC and the TRPO/PPO inner loop both
 need one). The fitted actor is then copied into a :class:`SoftmaxPolicy`: a
 NumPy network that is small to pickle, fast on one CPU core and samples from
-its own seeded generator.
+its own seeded generator (:class:`GaussianPolicy` for Box actions).
 """
 
 from __future__ import annotations
@@ -148,10 +153,7 @@ class SoftmaxPolicy(Policy):
         cls, policy: ActorCriticPolicy, standardization: Standardization, seed: int
     ) -> SoftmaxPolicy:
         """Copy the actor of an SB3 policy built with :func:`actor_critic_kwargs`."""
-        modules = [*policy.mlp_extractor.policy_net, policy.action_net]
-        linears = [m for m in modules if isinstance(m, nn.Linear)]
-        layers = [(m.weight.detach().numpy(), m.bias.detach().numpy()) for m in linears]
-        return cls(policy.observation_space, standardization, layers, seed)
+        return cls(policy.observation_space, standardization, _actor_layers(policy), seed)
 
     @property
     def n_actions(self) -> int:
@@ -160,11 +162,108 @@ class SoftmaxPolicy(Policy):
 
     def action_probabilities(self, observations: np.ndarray) -> np.ndarray:
         """Return ``pi(a | s)`` for a batch of raw observations, shape ``(N, |A|)``."""
-        h = self.standardization(encode_observations(observations, self.observation_space))
-        for weight, bias in self.layers[:-1]:
-            h = np.tanh(h @ weight.T + bias)
-        weight, bias = self.layers[-1]
-        logits = h @ weight.T + bias
+        logits = _network_output(
+            self.layers, self.standardization, self.observation_space, observations
+        )
         logits -= logits.max(axis=1, keepdims=True)
         probs = np.exp(logits)
         return probs / probs.sum(axis=1, keepdims=True)
+
+
+def _network_output(
+    layers: Sequence[tuple[np.ndarray, np.ndarray]],
+    standardization: Standardization,
+    observation_space: gym.Space,
+    observations: np.ndarray,
+) -> np.ndarray:
+    """Return the last linear layer's output of the tanh network, shape ``(N, out)``."""
+    h = standardization(encode_observations(observations, observation_space))
+    for weight, bias in layers[:-1]:
+        h = np.tanh(h @ weight.T + bias)
+    weight, bias = layers[-1]
+    return h @ weight.T + bias
+
+
+def _actor_layers(policy: ActorCriticPolicy) -> list[tuple[np.ndarray, np.ndarray]]:
+    modules = [*policy.mlp_extractor.policy_net, policy.action_net]
+    linears = [m for m in modules if isinstance(m, nn.Linear)]
+    return [(m.weight.detach().numpy(), m.bias.detach().numpy()) for m in linears]
+
+
+class GaussianPolicy(Policy):
+    """A fitted diagonal-Gaussian policy over a ``Box`` action space, in NumPy.
+
+    The network gives the mean; the log standard deviation is one learned
+    vector. Greedy actions are the mean, sampled ones the mean plus Gaussian
+    noise from the policy's own generator; both are clipped to the bounds.
+
+    Args:
+        observation_space: Observation space the policy acts in.
+        action_space: The flat, bounded ``Box`` of the actions.
+        standardization: Statistics applied to encoded observations.
+        layers: ``(weight (out, in), bias (out,))`` of each linear layer; tanh
+            follows every layer but the last, which gives the mean.
+        log_std: Log standard deviation of each action dimension, shape ``(d,)``.
+        seed: Seed of the generator that samples stochastic actions.
+
+    """
+
+    def __init__(
+        self,
+        observation_space: gym.Space,
+        action_space: gym.spaces.Box,
+        standardization: Standardization,
+        layers: Sequence[tuple[np.ndarray, np.ndarray]],
+        log_std: np.ndarray,
+        seed: int,
+    ) -> None:
+        super().__init__(seed=seed, observation_shape=observation_space.shape)
+        self.observation_space = observation_space
+        self.action_space = action_space
+        self.standardization = standardization
+        self.layers = [(np.asarray(w, np.float64), np.asarray(b, np.float64)) for w, b in layers]
+        self.log_std = np.asarray(log_std, dtype=np.float64)
+
+    @classmethod
+    def from_actor_critic(
+        cls, policy: ActorCriticPolicy, standardization: Standardization, seed: int
+    ) -> GaussianPolicy:
+        """Copy the actor and the log-std of an SB3 Gaussian policy (same shape)."""
+        log_std = policy.log_std.detach().numpy()
+        return cls(
+            policy.observation_space,
+            policy.action_space,
+            standardization,
+            _actor_layers(policy),
+            log_std,
+            seed,
+        )
+
+    def mean(self, observations: np.ndarray) -> np.ndarray:
+        """Return the (unclipped) mean action of a batch of raw observations, shape ``(N, d)``."""
+        return _network_output(
+            self.layers, self.standardization, self.observation_space, observations
+        )
+
+    def _clipped(self, actions: np.ndarray) -> np.ndarray:
+        low, high = self.action_space.low, self.action_space.high
+        return np.clip(actions, low, high).astype(self.action_space.dtype)
+
+    def greedy(self, observations: np.ndarray) -> np.ndarray:
+        """Return the mean actions, clipped to the bounds."""
+        return self._clipped(self.mean(observations))
+
+    def sample(self, observations: np.ndarray) -> np.ndarray:
+        """Return Gaussian actions drawn with :attr:`rng`, clipped to the bounds."""
+        mean = self.mean(observations)
+        noise = self.rng.standard_normal(mean.shape) * np.exp(self.log_std)
+        return self._clipped(mean + noise)
+
+
+def fitted_policy(
+    policy: ActorCriticPolicy, standardization: Standardization, seed: int
+) -> SoftmaxPolicy | GaussianPolicy:
+    """Copy an SB3 policy into the NumPy policy of its action space (softmax or Gaussian)."""
+    if isinstance(policy.action_space, gym.spaces.Box):
+        return GaussianPolicy.from_actor_critic(policy, standardization, seed)
+    return SoftmaxPolicy.from_actor_critic(policy, standardization, seed)

@@ -27,6 +27,10 @@ Departures from the reference, each for a stated reason:
   with an optional L2 penalty ``l2``.
 * EM stops when no responsibility moves by more than ``tol`` (the reference
   always runs 100 iterations; ``max_iter`` defaults to that).
+
+Discrete actions only: the adversary's score ``1 - pi_e(a|s)`` is the
+probability of the other actions, which has no counterpart for a density
+over a ``Box``; a continuous task raises an error naming the space.
 """
 
 from __future__ import annotations

@@ -38,6 +38,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     train.add_argument("--seed", type=int, default=None, help="override the recipe's seed")
     train.add_argument("--verbose", action="store_true", help="log every training update")
+    train.add_argument(
+        "--checkpoint",
+        type=Path,
+        default=None,
+        help="folder of a resumable run (off-policy recipes): resume from it, save to it",
+    )
+    train.add_argument(
+        "--stop-at",
+        type=int,
+        default=None,
+        help="with --checkpoint: stop and checkpoint once this many steps are done",
+    )
 
     check = actions.add_parser(
         "check", help="evaluate every expert greedily and fail if one is below its bar"
@@ -74,8 +86,19 @@ def _train(args: argparse.Namespace) -> int:
     if args.seed is not None:
         recipe = dataclasses.replace(recipe, seed=args.seed)
     record = expert_training.train(
-        plugins.get_env(args.env), recipe, folder=args.out, verbose=int(args.verbose)
+        plugins.get_env(args.env),
+        recipe,
+        folder=args.out,
+        verbose=int(args.verbose),
+        checkpoint=args.checkpoint,
+        stop_at=args.stop_at,
     )
+    if record is None:
+        print(
+            f"{args.env}: stopped at {args.stop_at} of {recipe.n_timesteps} steps; "
+            f"resume with --checkpoint {args.checkpoint}"
+        )
+        return 0
     zip_path, _ = experts.expert_paths(args.env, args.out)
     ev = record["evaluation"]
     print(
