@@ -137,6 +137,12 @@ RECIPES: Mapping[str, Recipe] = {
             "policy_kwargs": {"log_std_init": -3.67, "net_arch": [64, 64]},
         },
     ),
+}
+
+#: Recipes whose expert is not committed yet, each trained in chunks from a
+#: checkpoint folder (``harness expert train ENV --checkpoint DIR``); an entry
+#: moves to :data:`RECIPES` once its expert is trained, checked and committed.
+UNFINISHED: Mapping[str, Recipe] = {
     "lunarlander-continuous": Recipe(
         env="lunarlander-continuous",
         algo="sac",
@@ -156,6 +162,18 @@ RECIPES: Mapping[str, Recipe] = {
         },
     ),
 }
+
+
+def recipe_of(name: str) -> Recipe:
+    """Return the recipe of environment ``name`` (finished or not).
+
+    Raises:
+        KeyError: No recipe trains an expert for ``name``.
+
+    """
+    if name in RECIPES:
+        return RECIPES[name]
+    return UNFINISHED[name]
 
 
 def _hyperparams(recipe: Recipe) -> dict[str, Any]:
@@ -191,7 +209,7 @@ def train(
 
     Args:
         spec: The environment.
-        recipe: The recipe; ``RECIPES[spec.name]`` by default.
+        recipe: The recipe; :func:`recipe_of` the environment by default.
         folder: Where to write ``<env>.zip`` and ``<env>.json``; the package
             data folder by default (replacing the committed expert).
         verbose: stable-baselines3 verbosity (1 logs every update).
@@ -215,7 +233,7 @@ def train(
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import VecNormalize
 
-    recipe = recipe or RECIPES[spec.name]
+    recipe = recipe or recipe_of(spec.name)
     if stop_at is not None and checkpoint is None:
         raise ValueError("stop_at needs a checkpoint folder to resume from.")
     # One thread: the result does not depend on the machine's core count and

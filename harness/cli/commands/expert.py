@@ -22,14 +22,16 @@ HELP = "Train the RL experts, check them against their bars, or measure referenc
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the actions of ``harness expert`` and their options."""
-    from harness.envs.expert_training import RECIPES
+    from harness.envs.expert_training import RECIPES, UNFINISHED
     from harness.envs.experts import BARS
 
     actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     train = actions.add_parser(
         "train", help="train one expert by its recorded recipe (seeded; minutes on one core)"
     )
-    train.add_argument("env", choices=sorted(RECIPES), help="environment to train the expert of")
+    train.add_argument(
+        "env", choices=sorted({**RECIPES, **UNFINISHED}), help="environment to train the expert of"
+    )
     train.add_argument(
         "--out",
         type=Path,
@@ -82,7 +84,7 @@ def _train(args: argparse.Namespace) -> int:
     from harness import plugins
     from harness.envs import expert_training, experts
 
-    recipe = expert_training.RECIPES[args.env]
+    recipe = expert_training.recipe_of(args.env)
     if args.seed is not None:
         recipe = dataclasses.replace(recipe, seed=args.seed)
     record = expert_training.train(
@@ -106,7 +108,7 @@ def _train(args: argparse.Namespace) -> int:
         f"{record['train_seconds']:.0f} s -> {zip_path}\n"
         f"  greedy {ev['greedy_mean']:.1f} ± {ev['greedy_std']:.1f}, "
         f"sampled {ev['sampled_mean']:.1f} ± {ev['sampled_std']:.1f} "
-        f"over {ev['episodes']} episodes (bar {experts.BARS[args.env]:g})"
+        f"over {ev['episodes']} episodes (bar {experts.BARS.get(args.env, 'none')})"
     )
     return 0
 

@@ -1,0 +1,197 @@
+"""The Box-action environments: catalog entries, seeded SAC experts, resumable training."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from harness import plugins
+from harness.demos import generate
+from harness.envs import expert_checkpoints, expert_training, experts
+from harness.envs.expert_training import RECIPES, UNFINISHED
+from harness.features import FourierFeatures, RBFFeatures
+
+EXPECTED = {
+    "pendulum": ("Pendulum-v1", 200, FourierFeatures, "horizon", {}),
+    "mountaincar-continuous": ("MountainCarContinuous-v0", 999, RBFFeatures, "success", {}),
+    "lunarlander-continuous": (
+        "LunarLander-v2",
+        1000,
+        FourierFeatures,
+        "success",
+        {"continuous": True},
+    ),
+}
+
+#: The committed Box-action experts.
+TRAINED = sorted(name for name in EXPECTED if name in RECIPES)
+
+#: CI-fast check of the greedy expert: (episodes, least mean return). Looser than
+#: the 100-episode bars of `harness expert check` (BARS), which few episodes can miss.
+FAST_BOUNDS = {"pendulum": (5, -250.0), "mountaincar-continuous": (3, 80.0)}
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_entry(name) -> None:
+    spec = plugins.get_env(name)
+    gym_id, horizon, features, episode_end, make_kwargs = EXPECTED[name]
+    assert (spec.gym_id, spec.horizon, spec.episode_end, dict(spec.make_kwargs)) == (
+        gym_id,
+        horizon,
+        episode_end,
+        make_kwargs,
+    )
+    assert type(spec.features) is features
+    env = spec.make_env()
+    try:
+        assert env.spec.max_episode_steps == horizon
+        assert isinstance(env.action_space, gym.spaces.Box)
+        assert env.action_space.is_bounded("both")
+    finally:
+        env.close()
+
+
+def test_every_box_environment_has_a_recipe() -> None:
+    assert set(EXPECTED) <= set(RECIPES) | set(UNFINISHED)
+    assert not set(RECIPES) & set(UNFINISHED)
+
+
+@pytest.mark.parametrize("name", TRAINED)
+def test_expert_demonstrations_are_deterministic_by_seed(name) -> None:
+    spec = plugins.get_env(name)
+    first = generate(spec, 2, seed=5).trajectories
+    again = generate(spec, 2, seed=5).trajectories
+    other = generate(spec, 2, seed=6).trajectories
+    for a, b in zip(first, again, strict=True):
+        np.testing.assert_array_equal(a.obs, b.obs)
+        np.testing.assert_array_equal(a.acts, b.acts)
+    assert not np.array_equal(first[0].acts, other[0].acts)
+    space = spec.spaces[1]
+    for traj in first:
+        assert traj.acts.shape == (len(traj.obs) - 1, *space.shape)
+        assert np.all((traj.acts >= space.low) & (traj.acts <= space.high))
+    if spec.episode_end == "horizon":
+        assert {len(t.acts) for t in first} == {spec.horizon}
+
+
+@pytest.mark.parametrize("name", TRAINED)
+def test_sampled_actions_follow_the_squashed_gaussian(name) -> None:
+    import torch
+
+    spec = plugins.get_env(name)
+    expert = spec.load_expert(seed=3)
+    state = generate(spec, 1, seed=0).trajectories[0].obs[10]
+    obs = np.tile(state, (4000, 1))
+    sampled = expert.predict(obs)[0]
+    np.testing.assert_array_equal(sampled, spec.load_expert(seed=3).predict(obs)[0])
+    assert not np.array_equal(sampled, spec.load_expert(seed=4).predict(obs)[0])
+    # The oracle: a fresh copy of the agent samples its own distribution with torch.
+    model = experts.algorithm_class("sac").load(experts.expert_paths(name)[0], device="cpu")
+    actor = model.actor
+    with torch.no_grad(), torch.random.fork_rng(devices=[]):
+        torch.manual_seed(0)
+        mean, log_std, kwargs = actor.get_action_dist_params(torch.as_tensor(obs))
+        if actor.use_sde:
+            # One exploration matrix per row: independent draws, as the expert samples.
+            actor.action_dist.sample_weights(log_std, batch_size=len(obs))
+        scaled = actor.action_dist.proba_distribution(mean, log_std, **kwargs).sample()
+    reference = model.policy.unscale_action(scaled.numpy())
+    np.testing.assert_allclose(sampled.mean(axis=0), reference.mean(axis=0), atol=0.05)
+    np.testing.assert_allclose(sampled.std(axis=0), reference.std(axis=0), rtol=0.1, atol=0.01)
+
+
+@pytest.mark.parametrize("name", TRAINED)
+def test_greedy_expert_passes_a_fast_bound(name) -> None:
+    spec = plugins.get_env(name)
+    episodes, bound = FAST_BOUNDS[name]
+    returns = spec.evaluate(spec.load_expert(0), episodes=episodes, seed=0).returns
+    assert float(returns.mean()) >= bound
+
+
+@pytest.mark.parametrize("name", TRAINED)
+def test_references_are_stored(name) -> None:
+    ref = plugins.get_env(name).reference
+    assert ref is not None and ref.episodes == 100 and ref.seed == 0
+    assert ref.expert >= experts.BARS[name] > ref.random
+
+
+def _tiny_recipe() -> expert_training.Recipe:
+    return dataclasses.replace(
+        RECIPES["pendulum"],
+        n_timesteps=300,
+        hyperparams={
+            "learning_rate": 1e-3,
+            "learning_starts": 50,
+            "policy_kwargs": {"net_arch": [8]},
+        },
+    )
+
+
+def test_chunked_training_stops_resumes_and_writes_the_expert(tmp_path) -> None:
+    spec = plugins.get_env("pendulum")
+    recipe, checkpoint = _tiny_recipe(), tmp_path / "checkpoint"
+    stopped = expert_training.train(
+        spec,
+        recipe,
+        folder=tmp_path,
+        eval_episodes=1,
+        checkpoint=checkpoint,
+        checkpoint_every=100,
+        stop_at=200,
+    )
+    assert stopped is None and not (tmp_path / "pendulum.zip").exists()
+    paths = expert_checkpoints.CheckpointPaths.of(checkpoint / "pendulum", "pendulum")
+    progress = json.loads(paths.progress.read_text())
+    # Each chunk's stopping step is not stored (its successor was never seen).
+    assert (progress["num_timesteps"], progress["buffer_pos"]) == (200, 198)
+    record = expert_training.train(
+        spec,
+        recipe,
+        folder=tmp_path,
+        eval_episodes=1,
+        checkpoint=checkpoint,
+        checkpoint_every=100,
+    )
+    assert record is not None and record["checkpoint_every"] == 100
+    assert json.loads(paths.progress.read_text())["num_timesteps"] == 300
+    assert experts.load_trained("pendulum", 0, tmp_path).model.num_timesteps == 300
+
+
+def test_checkpoint_buffer_round_trips_exactly(tmp_path) -> None:
+    from stable_baselines3 import SAC
+
+    spec = plugins.get_env("pendulum")
+    model = SAC(
+        "MlpPolicy",
+        spec.make_env(),
+        buffer_size=500,
+        learning_starts=200,
+        seed=0,
+        policy_kwargs={"net_arch": [8]},
+    )
+    model.learn(150)
+    paths = expert_checkpoints.CheckpointPaths.of(tmp_path, "pendulum")
+    expert_checkpoints.save(model, paths, seconds=1.5)
+    fresh = SAC(
+        "MlpPolicy", spec.make_env(), buffer_size=500, seed=1, policy_kwargs={"net_arch": [8]}
+    )
+    progress = expert_checkpoints.restore(fresh, paths)
+    assert progress == {
+        "num_timesteps": 150,
+        "train_seconds": 1.5,
+        "buffer_pos": 150,
+        "buffer_full": False,
+    }
+    for name in ("observations", "next_observations", "actions", "rewards", "dones"):
+        np.testing.assert_array_equal(
+            getattr(fresh.replay_buffer, name), getattr(model.replay_buffer, name)
+        )
+
+
+def test_stop_at_needs_a_checkpoint() -> None:
+    with pytest.raises(ValueError, match="stop_at needs a checkpoint folder"):
+        expert_training.train(plugins.get_env("pendulum"), _tiny_recipe(), stop_at=100)
