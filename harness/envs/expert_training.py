@@ -110,6 +110,15 @@ RECIPES: Mapping[str, Recipe] = {
             "ent_coef": 0.01,
         },
     ),
+}
+
+#: Recipes whose expert is not committed yet (too long to train on the shared
+#: machine so far); a long one trains in chunks from a checkpoint folder
+#: (``harness expert train ENV --checkpoint DIR``). An entry moves to
+#: :data:`RECIPES`, and its bar to :data:`harness.envs.experts.BARS`, once its
+#: expert is trained and clears the bar: pendulum -200, mountaincar-continuous
+#: 90, lunarlander-continuous 200 (the zoo's SAC scores: -157, 94.7, 278).
+UNFINISHED: Mapping[str, Recipe] = {
     # Box actions: the zoo's SAC settings (hyperparams/sac.yml), one environment.
     "pendulum": Recipe(
         env="pendulum",
@@ -137,12 +146,6 @@ RECIPES: Mapping[str, Recipe] = {
             "policy_kwargs": {"log_std_init": -3.67, "net_arch": [64, 64]},
         },
     ),
-}
-
-#: Recipes whose expert is not committed yet, each trained in chunks from a
-#: checkpoint folder (``harness expert train ENV --checkpoint DIR``); an entry
-#: moves to :data:`RECIPES` once its expert is trained, checked and committed.
-UNFINISHED: Mapping[str, Recipe] = {
     "lunarlander-continuous": Recipe(
         env="lunarlander-continuous",
         algo="sac",

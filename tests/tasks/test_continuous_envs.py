@@ -121,7 +121,7 @@ def test_references_are_stored(name) -> None:
 
 def _tiny_recipe() -> expert_training.Recipe:
     return dataclasses.replace(
-        RECIPES["pendulum"],
+        expert_training.recipe_of("pendulum"),
         n_timesteps=300,
         hyperparams={
             "learning_rate": 1e-3,
