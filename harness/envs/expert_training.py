@@ -110,6 +110,14 @@ RECIPES: Mapping[str, Recipe] = {
             "ent_coef": 0.01,
         },
     ),
+    # Box actions: the zoo's SAC settings (hyperparams/sac.yml), one environment.
+    "pendulum": Recipe(
+        env="pendulum",
+        algo="sac",
+        n_timesteps=20_000,
+        n_envs=1,
+        hyperparams={"learning_rate": 1e-3},
+    ),
 }
 
 #: Recipes whose expert is not committed yet (too long to train on the shared
@@ -119,14 +127,7 @@ RECIPES: Mapping[str, Recipe] = {
 #: expert is trained and clears the bar: pendulum -200, mountaincar-continuous
 #: 90, lunarlander-continuous 200 (the zoo's SAC scores: -157, 94.7, 278).
 UNFINISHED: Mapping[str, Recipe] = {
-    # Box actions: the zoo's SAC settings (hyperparams/sac.yml), one environment.
-    "pendulum": Recipe(
-        env="pendulum",
-        algo="sac",
-        n_timesteps=20_000,
-        n_envs=1,
-        hyperparams={"learning_rate": 1e-3},
-    ),
+    # The zoo's SAC settings (hyperparams/sac.yml), one environment.
     "mountaincar-continuous": Recipe(
         env="mountaincar-continuous",
         algo="sac",

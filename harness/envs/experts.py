@@ -54,6 +54,7 @@ BARS: Mapping[str, float] = {
     "mountaincar": -110.0,
     "acrobot": -90.0,
     "lunarlander": 200.0,
+    "pendulum": -200.0,
 }
 
 Algorithm = Literal["ppo", "trpo", "sac", "tqc"]

@@ -20,7 +20,9 @@ from harness.envs.experts import BARS, ObsNormalization, SB3Expert
 def test_stored_expert_matches_its_recipe_and_cleared_its_bar(name) -> None:
     record = experts.read_record(name)
     zip_path, _ = experts.expert_paths(name)
-    assert zip_path.stat().st_size < 400_000
+    # SAC and TQC zips also hold twin critics, their target copies and Adam's moments.
+    off_policy = RECIPES[name].algo in ("sac", "tqc")
+    assert zip_path.stat().st_size < (4_000_000 if off_policy else 400_000)
     assert record["recipe"] == dataclasses.asdict(RECIPES[name])
     assert record["evaluation"]["episodes"] == 100
     assert record["evaluation"]["greedy_mean"] >= BARS[name]
