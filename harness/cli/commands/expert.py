@@ -47,6 +47,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="folder of a resumable run (off-policy recipes): resume from it, save to it",
     )
     train.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=25_000,
+        help="with --checkpoint: steps between checkpoints (default 25000)",
+    )
+    train.add_argument(
         "--stop-at",
         type=int,
         default=None,
@@ -93,6 +99,7 @@ def _train(args: argparse.Namespace) -> int:
         folder=args.out,
         verbose=int(args.verbose),
         checkpoint=args.checkpoint,
+        checkpoint_every=args.checkpoint_every,
         stop_at=args.stop_at,
     )
     if record is None:
