@@ -22,14 +22,16 @@ HELP = "Train the RL experts, check them against their bars, or measure referenc
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the actions of ``harness expert`` and their options."""
-    from harness.envs.expert_training import RECIPES
+    from harness.envs.expert_training import RECIPES, UNFINISHED
     from harness.envs.experts import BARS
 
     actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     train = actions.add_parser(
         "train", help="train one expert by its recorded recipe (seeded; minutes on one core)"
     )
-    train.add_argument("env", choices=sorted(RECIPES), help="environment to train the expert of")
+    train.add_argument(
+        "env", choices=sorted({**RECIPES, **UNFINISHED}), help="environment to train the expert of"
+    )
     train.add_argument(
         "--out",
         type=Path,
@@ -38,9 +40,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     train.add_argument("--seed", type=int, default=None, help="override the recipe's seed")
     train.add_argument("--verbose", action="store_true", help="log every training update")
+    train.add_argument(
+        "--checkpoint",
+        type=Path,
+        default=None,
+        help="folder of a resumable run (off-policy recipes): resume from it, save to it",
+    )
+    train.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=25_000,
+        help="with --checkpoint: steps between checkpoints (default 25000)",
+    )
+    train.add_argument(
+        "--stop-at",
+        type=int,
+        default=None,
+        help="with --checkpoint: stop and checkpoint once this many steps are done",
+    )
 
     check = actions.add_parser(
-        "check", help="evaluate every expert greedily and fail if one is below its bar"
+        "check",
+        help="evaluate every trained expert greedily and fail if one is below its bar "
+        "(the fixed-horizon twins, which load their twin's expert, only with --env)",
     )
     check.add_argument(
         "--env", action="append", choices=sorted(BARS), help="check only this env (repeatable)"
@@ -70,12 +92,24 @@ def _train(args: argparse.Namespace) -> int:
     from harness import plugins
     from harness.envs import expert_training, experts
 
-    recipe = expert_training.RECIPES[args.env]
+    recipe = expert_training.recipe_of(args.env)
     if args.seed is not None:
         recipe = dataclasses.replace(recipe, seed=args.seed)
     record = expert_training.train(
-        plugins.get_env(args.env), recipe, folder=args.out, verbose=int(args.verbose)
+        plugins.get_env(args.env),
+        recipe,
+        folder=args.out,
+        verbose=int(args.verbose),
+        checkpoint=args.checkpoint,
+        checkpoint_every=args.checkpoint_every,
+        stop_at=args.stop_at,
     )
+    if record is None:
+        print(
+            f"{args.env}: stopped at {args.stop_at} of {recipe.n_timesteps} steps; "
+            f"resume with --checkpoint {args.checkpoint}"
+        )
+        return 0
     zip_path, _ = experts.expert_paths(args.env, args.out)
     ev = record["evaluation"]
     print(
@@ -83,7 +117,7 @@ def _train(args: argparse.Namespace) -> int:
         f"{record['train_seconds']:.0f} s -> {zip_path}\n"
         f"  greedy {ev['greedy_mean']:.1f} ± {ev['greedy_std']:.1f}, "
         f"sampled {ev['sampled_mean']:.1f} ± {ev['sampled_std']:.1f} "
-        f"over {ev['episodes']} episodes (bar {experts.BARS[args.env]:g})"
+        f"over {ev['episodes']} episodes (bar {experts.BARS.get(args.env, 'none')})"
     )
     return 0
 
@@ -93,14 +127,16 @@ def _check(args: argparse.Namespace) -> int:
     from rich.table import Table
 
     from harness import plugins
-    from harness.envs.experts import BARS
+    from harness.envs.experts import BARS, SHARED_EXPERTS
     from harness.evaluation import evaluate
 
     table = Table(title=f"experts, greedy, {args.episodes} episodes", title_justify="left")
     for column in ("env", "mean", "std", "bar", "result"):
         table.add_column(column)
     failed = []
-    for name in args.env or sorted(BARS):
+    # A twin's expert is its twin's model file, checked under the twin's name; its
+    # returns on the fixed-horizon task equal the twin's (tests/tasks/test_fixed_horizon.py).
+    for name in args.env or sorted(set(BARS) - set(SHARED_EXPERTS)):
         spec = plugins.get_env(name)
         returns = evaluate(
             spec.load_expert(args.seed), spec, episodes=args.episodes, seed=args.seed
