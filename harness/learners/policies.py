@@ -31,7 +31,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 from harness.learners.transitions import encode_observations
-from harness.policy import Policy
+from harness.policy import BoxPolicy, Policy
 
 
 @dataclass(frozen=True)
@@ -190,12 +190,13 @@ def _actor_layers(policy: ActorCriticPolicy) -> list[tuple[np.ndarray, np.ndarra
     return [(m.weight.detach().numpy(), m.bias.detach().numpy()) for m in linears]
 
 
-class GaussianPolicy(Policy):
+class GaussianPolicy(BoxPolicy):
     """A fitted diagonal-Gaussian policy over a ``Box`` action space, in NumPy.
 
     The network gives the mean; the log standard deviation is one learned
     vector. Greedy actions are the mean, sampled ones the mean plus Gaussian
-    noise from the policy's own generator; both are clipped to the bounds.
+    noise from the policy's own generator; :class:`~harness.policy.BoxPolicy`
+    clips both to the bounds.
 
     Args:
         observation_space: Observation space the policy acts in.
@@ -217,7 +218,12 @@ class GaussianPolicy(Policy):
         log_std: np.ndarray,
         seed: int,
     ) -> None:
-        super().__init__(seed=seed, observation_shape=observation_space.shape)
+        super().__init__(
+            action_space.low,
+            action_space.high,
+            seed=seed,
+            observation_shape=observation_space.shape,
+        )
         self.observation_space = observation_space
         self.action_space = action_space
         self.standardization = standardization
@@ -239,25 +245,16 @@ class GaussianPolicy(Policy):
             seed,
         )
 
-    def mean(self, observations: np.ndarray) -> np.ndarray:
+    def mean_action(self, observations: np.ndarray) -> np.ndarray:
         """Return the (unclipped) mean action of a batch of raw observations, shape ``(N, d)``."""
         return _network_output(
             self.layers, self.standardization, self.observation_space, observations
         )
 
-    def _clipped(self, actions: np.ndarray) -> np.ndarray:
-        low, high = self.action_space.low, self.action_space.high
-        return np.clip(actions, low, high).astype(self.action_space.dtype)
-
-    def greedy(self, observations: np.ndarray) -> np.ndarray:
-        """Return the mean actions, clipped to the bounds."""
-        return self._clipped(self.mean(observations))
-
-    def sample(self, observations: np.ndarray) -> np.ndarray:
-        """Return Gaussian actions drawn with :attr:`rng`, clipped to the bounds."""
-        mean = self.mean(observations)
-        noise = self.rng.standard_normal(mean.shape) * np.exp(self.log_std)
-        return self._clipped(mean + noise)
+    def draw_action(self, observations: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Return the mean plus Gaussian noise of the learned scale, drawn with ``rng``."""
+        mean = self.mean_action(observations)
+        return mean + rng.standard_normal(mean.shape) * np.exp(self.log_std)
 
 
 def fitted_policy(

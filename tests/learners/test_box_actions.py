@@ -69,7 +69,7 @@ def test_bc_fits_a_gaussian_that_reproduces_a_linear_expert(linear_bc) -> None:
 def test_bc_on_box_actions_is_deterministic_by_seed(linear_bc) -> None:
     again = BC({"n_batches": 2001}).fit(_linear_demos(), _box_task(), seed=0).policy
     states = np.random.default_rng(1).uniform(-1, 1, (20, 3))
-    np.testing.assert_array_equal(again.mean(states), linear_bc.policy.mean(states))
+    np.testing.assert_array_equal(again.mean_action(states), linear_bc.policy.mean_action(states))
     np.testing.assert_array_equal(again.log_std, linear_bc.policy.log_std)
 
 
