@@ -90,7 +90,7 @@ def stack_demos(
             the trajectory and the field.
 
     """
-    actions, lengths = [], []
+    actions: list[np.ndarray] = []
     for i, traj in enumerate(demos):
         acts = np.asarray(traj.acts)
         if acts.ndim == 2 and acts.shape[1] == 1:
@@ -109,16 +109,7 @@ def stack_demos(
                 f"the action space has {n_actions} actions (0..{n_actions - 1})."
             )
         actions.append(acts)
-        lengths.append(len(acts))
-    lengths_arr = np.asarray(lengths, dtype=np.int64)
-    features = np.ascontiguousarray(feature_map.transform(stack_observations(demos)), np.float64)
-    return StackedDemos(
-        features=features,
-        actions=np.concatenate(actions),
-        demo=np.repeat(np.arange(len(lengths_arr)), lengths_arr),
-        lengths=lengths_arr,
-        n_actions=n_actions,
-    )
+    return _stacked(demos, feature_map, actions, n_actions)
 
 
 def stack_box_demos(
@@ -138,7 +129,7 @@ def stack_box_demos(
 
     """
     low, high = np.asarray(low, np.float64).ravel(), np.asarray(high, np.float64).ravel()
-    actions, lengths = [], []
+    actions: list[np.ndarray] = []
     for i, traj in enumerate(demos):
         acts = np.asarray(traj.acts, dtype=np.float64)
         if acts.ndim == 1 and len(low) == 1:
@@ -156,13 +147,22 @@ def stack_box_demos(
                 f"outside the action box [{low.tolist()}, {high.tolist()}]."
             )
         actions.append(acts)
-        lengths.append(len(acts))
-    lengths_arr = np.asarray(lengths, dtype=np.int64)
+    return _stacked(demos, feature_map, actions, len(low))
+
+
+def _stacked(
+    demos: Sequence[Trajectory],
+    feature_map: FeatureMap,
+    actions: list[np.ndarray],
+    n_actions: int,
+) -> StackedDemos:
+    """Stack validated per-demonstration actions with the features of their observations."""
+    lengths = np.asarray([len(acts) for acts in actions], dtype=np.int64)
     features = np.ascontiguousarray(feature_map.transform(stack_observations(demos)), np.float64)
     return StackedDemos(
         features=features,
         actions=np.concatenate(actions),
-        demo=np.repeat(np.arange(len(lengths_arr)), lengths_arr),
-        lengths=lengths_arr,
-        n_actions=len(low),
+        demo=np.repeat(np.arange(len(lengths)), lengths),
+        lengths=lengths,
+        n_actions=n_actions,
     )

@@ -208,6 +208,17 @@ class RMENTOptions:
         if not 0.0 < self.floor < 1.0:
             raise OptionError(f"RM-ENT option 'floor' must lie in (0, 1), got {self.floor}.")
 
+    def search_settings(self) -> SearchSettings:
+        """The weight search's settings: the selection fit's ``select_l2`` and the limits."""
+        return SearchSettings(
+            l2=self.select_l2,
+            tol=self.tol,
+            max_iter=self.max_iter,
+            max_rounds=self.max_rounds,
+            restarts=self.restarts,
+            exact_limit=self.exact_limit,
+        )
+
     def trusted_mass(self, n_demos: int) -> float | None:
         """Return ``M`` for ``n_demos`` demonstrations, ``None`` when it is chosen automatically.
 
@@ -359,14 +370,7 @@ class RMENT(Learner):
         set repeats (at most ``MAX_SOLVES`` times).
         """
         options: RMENTOptions = self.options
-        settings = SearchSettings(
-            l2=options.select_l2,
-            tol=options.tol,
-            max_iter=options.max_iter,
-            max_rounds=options.max_rounds,
-            restarts=options.restarts,
-            exact_limit=options.exact_limit,
-        )
+        settings = options.search_settings()
         select_map = (
             options.select_features
             if options.select_features is not None
@@ -515,14 +519,7 @@ class RMENT(Learner):
     ) -> tuple[np.ndarray, FeatureMap, np.ndarray, dict]:
         """The paper's problem for a given ``M`` (or the in-sample automatic rule)."""
         options: RMENTOptions = self.options
-        settings = SearchSettings(
-            l2=options.select_l2,
-            tol=options.tol,
-            max_iter=options.max_iter,
-            max_rounds=options.max_rounds,
-            restarts=options.restarts,
-            exact_limit=options.exact_limit,
-        )
+        settings = options.search_settings()
         # Data-driven feature maps (standardization, RBF grid range) should
         # describe the states of the demonstrations the policy imitates, not
         # those of rejected ones (random rollouts can outnumber the expert's
