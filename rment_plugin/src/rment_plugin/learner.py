@@ -48,6 +48,7 @@ written for the discrete model and refuse ``Box`` actions for now.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -217,6 +218,16 @@ class RMENTOptions:
             max_rounds=self.max_rounds,
             restarts=self.restarts,
             exact_limit=self.exact_limit,
+        )
+
+    def trust_settings(self, model: GaussianModel | None = None) -> TrustSettings:
+        """The cross-fitted trust rule's settings; ``model`` replaces the discrete default."""
+        fit = FitSettings(l2=self.select_l2, length=self.length, folds=self.folds)
+        return TrustSettings(
+            fit=fit if model is None else dataclasses.replace(fit, model=model),
+            evidence=self.evidence,
+            split=self.split,
+            split_evidence=self.split_evidence,
         )
 
     def trusted_mass(self, n_demos: int) -> float | None:
@@ -420,14 +431,7 @@ class RMENT(Learner):
     ) -> tuple[np.ndarray, FeatureMap, np.ndarray, dict]:
         """``M = "auto"`` by the cross-fitted rule (:mod:`rment_plugin.trust`), Gaussian model."""
         options: RMENTOptions = self.options
-        settings = TrustSettings(
-            fit=FitSettings(
-                l2=options.select_l2, length=options.length, folds=options.folds, model=model
-            ),
-            evidence=options.evidence,
-            split=options.split,
-            split_evidence=options.split_evidence,
-        )
+        settings = options.trust_settings(model)
         trust_map = feature_map.fit(stack_observations(demos))
         data = stack_box_demos(demos, trust_map, model.low, model.high)
         trust = crossfit_trust(data, settings, seed=seed)
@@ -464,13 +468,7 @@ class RMENT(Learner):
     ) -> tuple[np.ndarray, FeatureMap, np.ndarray, dict]:
         """``M = "auto"`` by the cross-fitted rule, with the feature map chosen on the trusted."""
         options: RMENTOptions = self.options
-        fit_settings = FitSettings(l2=options.select_l2, length=options.length, folds=options.folds)
-        settings = TrustSettings(
-            fit=fit_settings,
-            evidence=options.evidence,
-            split=options.split,
-            split_evidence=options.split_evidence,
-        )
+        settings = options.trust_settings()
         # Trust is decided with the first candidate (the linear map when the
         # observations are vectors: few parameters, so its held-out scores are
         # sharp, and cheap); the policy's map is then chosen on the trusted
