@@ -110,7 +110,7 @@ RECIPES: Mapping[str, Recipe] = {
             "ent_coef": 0.01,
         },
     ),
-    # Box actions: the zoo's SAC settings (hyperparams/sac.yml), one environment.
+    # Box actions. Pendulum: the zoo's SAC settings (hyperparams/sac.yml).
     "pendulum": Recipe(
         env="pendulum",
         algo="sac",
@@ -118,51 +118,53 @@ RECIPES: Mapping[str, Recipe] = {
         n_envs=1,
         hyperparams={"learning_rate": 1e-3},
     ),
+    # The zoo's tuned PPO settings (hyperparams/ppo.yml): 20,000 steps, about
+    # 7 minutes on one core, where its SAC recipe took 19 minutes for 18,000
+    # of its 50,000 steps here (ep_rew_mean about 75).
+    "mountaincar-continuous": Recipe(
+        env="mountaincar-continuous",
+        algo="ppo",
+        n_timesteps=20_000,
+        n_envs=1,
+        hyperparams={
+            "batch_size": 256,
+            "n_steps": 8,
+            "gamma": 0.9999,
+            "learning_rate": 7.77e-05,
+            "ent_coef": 0.00429,
+            "clip_range": 0.1,
+            "n_epochs": 10,
+            "gae_lambda": 0.9,
+            "max_grad_norm": 5,
+            "vf_coef": 0.19,
+            "use_sde": True,
+            "policy_kwargs": {"log_std_init": -3.29, "ortho_init": False},
+        },
+        normalize=True,
+    ),
 }
 
 #: Recipes whose expert is not committed yet (too long to train on the shared
 #: machine so far); a long one trains in chunks from a checkpoint folder
-#: (``harness expert train ENV --checkpoint DIR``). An entry moves to
-#: :data:`RECIPES`, and its bar to :data:`harness.envs.experts.BARS`, once its
-#: expert is trained and clears the bar: pendulum -200, mountaincar-continuous
-#: 90, lunarlander-continuous 200 (the zoo's SAC scores: -157, 94.7, 278).
+#: (``harness expert train ENV --checkpoint DIR``, off-policy recipes). An entry
+#: moves to :data:`RECIPES`, and its bar to :data:`harness.envs.experts.BARS`,
+#: once its expert is trained and clears the bar: lunarlander-continuous 200
+#: (the zoo's SAC scores 278).
 UNFINISHED: Mapping[str, Recipe] = {
-    # The zoo's SAC settings (hyperparams/sac.yml), one environment.
-    "mountaincar-continuous": Recipe(
-        env="mountaincar-continuous",
-        algo="sac",
-        n_timesteps=50_000,
-        n_envs=1,
-        hyperparams={
-            "learning_rate": 3e-4,
-            "buffer_size": 50_000,
-            "batch_size": 512,
-            "ent_coef": 0.1,
-            "train_freq": 32,
-            "gradient_steps": 32,
-            "gamma": 0.9999,
-            "tau": 0.01,
-            "learning_starts": 0,
-            "use_sde": True,
-            "policy_kwargs": {"log_std_init": -3.67, "net_arch": [64, 64]},
-        },
-    ),
+    # The zoo's PPO settings (hyperparams/ppo.yml), the same as discrete
+    # LunarLander's: 1,000,000 steps, about 13 minutes on one core there.
     "lunarlander-continuous": Recipe(
         env="lunarlander-continuous",
-        algo="sac",
-        n_timesteps=500_000,
-        n_envs=1,
+        algo="ppo",
+        n_timesteps=1_000_000,
+        n_envs=16,
         hyperparams={
-            "learning_rate": "lin_7.3e-4",
-            "buffer_size": 1_000_000,
-            "batch_size": 256,
-            "ent_coef": "auto",
-            "gamma": 0.99,
-            "tau": 0.01,
-            "train_freq": 1,
-            "gradient_steps": 1,
-            "learning_starts": 10_000,
-            "policy_kwargs": {"net_arch": [400, 300]},
+            "n_steps": 1024,
+            "batch_size": 64,
+            "gae_lambda": 0.98,
+            "gamma": 0.999,
+            "n_epochs": 4,
+            "ent_coef": 0.01,
         },
     ),
 }

@@ -3,7 +3,7 @@
 Each expert is a stable-baselines3 agent (PPO, or sb3-contrib's TRPO like the
 paper's experts) with a stochastic categorical policy, or for Box actions a SAC
 (stable-baselines3) or TQC (sb3-contrib) agent with a tanh-squashed Gaussian
-policy, trained by its recipe
+policy or a PPO agent with a Gaussian one, trained by its recipe
 (:mod:`harness.envs.expert_training`). This module loads them: the trained
 files ship as package data in ``harness/envs/experts/``:
 
@@ -20,12 +20,15 @@ expert's greedy 100-episode mean to its bar (:data:`BARS`).
 
 The expert's randomness: :meth:`SB3Expert.predict` with ``deterministic=False``
 samples from the policy's action distribution with the expert's own NumPy
-generator (categorical policies and the squashed Gaussians of SAC and TQC,
-with or without gSDE), or with torch's generator reseeded from it inside
-``fork_rng`` (other distributions). The same seed therefore gives the same
-actions, whatever else the process does with global random state. Greedy
-actions are stable-baselines3's deterministic ones: the most probable action of
-a categorical policy, the squashed mean of a Gaussian one.
+generator (categorical policies, the squashed Gaussians of SAC and TQC and the
+Gaussians of actor-critic agents such as PPO, with or without gSDE; an
+unsquashed Gaussian's sample is clipped to the action bounds, as
+stable-baselines3's ``predict`` clips it), or with torch's generator reseeded
+from it inside ``fork_rng`` (other distributions). The same seed therefore
+gives the same actions, whatever else the process does with global random
+state. Greedy actions are stable-baselines3's deterministic ones: the most
+probable action of a categorical policy, the (squashed or clipped) mean of a
+Gaussian one.
 """
 
 from __future__ import annotations
@@ -62,6 +65,7 @@ BARS: Mapping[str, float] = {
     "seals-mountaincar": -110.0,
     "seals-acrobot": -90.0,
     "pendulum": -200.0,
+    "mountaincar-continuous": 90.0,
 }
 
 #: Environments that load another environment's trained expert: the fixed-horizon
@@ -161,9 +165,12 @@ class SB3Expert(Policy):
         logits = self._categorical_logits(obs)
         if logits is None:
             gaussian = self._squashed_gaussian(obs)
-            if gaussian is None:
-                return self._sample_generic(obs)
-            return self._sample_squashed(*gaussian)
+            if gaussian is not None:
+                return self._sample_squashed(*gaussian)
+            gaussian = self._actor_critic_gaussian(obs)
+            if gaussian is not None:
+                return self._sample_clipped(*gaussian)
+            return self._sample_generic(obs)
         # Inverse-CDF sampling of softmax(logits) on the unnormalized CDF:
         # harness.policy.sample_actions normalizes first, which rounds
         # differently and would change the committed demonstrations and results.
@@ -222,6 +229,48 @@ class SB3Expert(Policy):
                 normal.mean.numpy().astype(np.float64),
                 normal.stddev.numpy().astype(np.float64),
             )
+
+    def _actor_critic_gaussian(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return the per-step mean and deviation of an actor-critic Gaussian policy, else ``None``.
+
+        Plain diagonal Gaussians (PPO's default) and gSDE's state-dependent
+        ones; as for SAC, a gSDE action's marginal is the Gaussian of variance
+        ``latent² · std²``, sampled afresh each step. A policy that squashes
+        its output is left to the generic sampler.
+        """
+        import torch
+        from stable_baselines3.common.distributions import (
+            DiagGaussianDistribution,
+            StateDependentNoiseDistribution,
+        )
+        from stable_baselines3.common.policies import ActorCriticPolicy
+        from stable_baselines3.common.preprocessing import preprocess_obs
+
+        policy = self.model.policy
+        if not isinstance(policy, ActorCriticPolicy) or policy.squash_output:
+            return None
+        dist = policy.action_dist
+        if not isinstance(dist, (DiagGaussianDistribution, StateDependentNoiseDistribution)):
+            return None
+        space = self.model.observation_space
+        batch = torch.as_tensor(obs.reshape(-1, *space.shape))
+        with torch.no_grad():
+            x = preprocess_obs(batch, space, normalize_images=policy.normalize_images)
+            latent = policy.mlp_extractor.forward_actor(policy.pi_features_extractor(x))
+            mean = policy.action_net(latent)
+            if isinstance(dist, StateDependentNoiseDistribution):
+                normal = dist.proba_distribution(mean, policy.log_std, latent).distribution
+            else:
+                normal = dist.proba_distribution(mean, policy.log_std).distribution
+            return (
+                normal.mean.numpy().astype(np.float64),
+                normal.stddev.numpy().astype(np.float64),
+            )
+
+    def _sample_clipped(self, mean: np.ndarray, std: np.ndarray) -> np.ndarray:
+        space = self.model.action_space
+        actions = mean + std * self.rng.standard_normal(mean.shape)
+        return np.clip(actions, space.low, space.high).astype(space.dtype)
 
     def _sample_squashed(self, mean: np.ndarray, std: np.ndarray) -> np.ndarray:
         space = self.model.action_space

@@ -74,3 +74,7 @@ def test_robust_is_fixed_horizon_with_controls_for_every_learner() -> None:
     assert len(controls) == 8 * 5 * 5
     assert {(j.corruption, j.n_corrupted) for j in controls} == {("random", 10)}
     assert Counter(j.label for j in controls) == dict.fromkeys(labels, 25)
+    # FEM and GTAL split the grid world's short budget into 20 policy iterations.
+    assert {
+        dict(j.learner_options).get("min_iterations") for j in jobs if j.learner in ("fem", "gtal")
+    } == {20}

@@ -78,10 +78,40 @@ def test_expert_demonstrations_are_deterministic_by_seed(name) -> None:
         assert {len(t.acts) for t in first} == {spec.horizon}
 
 
-@pytest.mark.parametrize("name", TRAINED)
-def test_sampled_actions_follow_the_squashed_gaussian(name) -> None:
+def _reference_samples(name: str, obs: np.ndarray) -> np.ndarray:
+    """Draw actions for ``obs`` with a fresh copy of the agent's own torch sampling (the oracle)."""
     import torch
 
+    record = experts.read_record(name)
+    algo = record["recipe"]["algo"]
+    custom = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": 0.0}
+    model = experts.algorithm_class(algo).load(
+        experts.expert_paths(name)[0], device="cpu", custom_objects=custom
+    )
+    if record["obs_normalization"] is not None:
+        stats = record["obs_normalization"]
+        mean, var = np.asarray(stats["mean"]), np.asarray(stats["var"])
+        obs = np.clip((obs - mean) / np.sqrt(var + stats["epsilon"]), -stats["clip"], stats["clip"])
+    batch = torch.as_tensor(obs, dtype=torch.float32)
+    with torch.no_grad(), torch.random.fork_rng(devices=[]):
+        torch.manual_seed(0)
+        if algo in ("sac", "tqc"):
+            actor = model.actor
+            mean, log_std, kwargs = actor.get_action_dist_params(batch)
+            if actor.use_sde:
+                # One exploration matrix per row: independent draws, as the expert samples.
+                actor.action_dist.sample_weights(log_std, batch_size=len(obs))
+            scaled = actor.action_dist.proba_distribution(mean, log_std, **kwargs).sample()
+            return model.policy.unscale_action(scaled.numpy())
+        policy = model.policy
+        if policy.use_sde:
+            policy.action_dist.sample_weights(policy.log_std, batch_size=len(obs))
+        actions = policy.get_distribution(batch).sample().numpy()
+        return np.clip(actions, model.action_space.low, model.action_space.high)
+
+
+@pytest.mark.parametrize("name", TRAINED)
+def test_sampled_actions_follow_the_agents_own_distribution(name) -> None:
     spec = plugins.get_env(name)
     expert = spec.load_expert(seed=3)
     state = generate(spec, 1, seed=0).trajectories[0].obs[10]
@@ -89,17 +119,8 @@ def test_sampled_actions_follow_the_squashed_gaussian(name) -> None:
     sampled = expert.predict(obs)[0]
     np.testing.assert_array_equal(sampled, spec.load_expert(seed=3).predict(obs)[0])
     assert not np.array_equal(sampled, spec.load_expert(seed=4).predict(obs)[0])
-    # The oracle: a fresh copy of the agent samples its own distribution with torch.
-    model = experts.algorithm_class("sac").load(experts.expert_paths(name)[0], device="cpu")
-    actor = model.actor
-    with torch.no_grad(), torch.random.fork_rng(devices=[]):
-        torch.manual_seed(0)
-        mean, log_std, kwargs = actor.get_action_dist_params(torch.as_tensor(obs))
-        if actor.use_sde:
-            # One exploration matrix per row: independent draws, as the expert samples.
-            actor.action_dist.sample_weights(log_std, batch_size=len(obs))
-        scaled = actor.action_dist.proba_distribution(mean, log_std, **kwargs).sample()
-    reference = model.policy.unscale_action(scaled.numpy())
+    reference = _reference_samples(name, obs)
+    assert reference.std(axis=0).min() > 0  # the oracle draws afresh per row
     np.testing.assert_allclose(sampled.mean(axis=0), reference.mean(axis=0), atol=0.05)
     np.testing.assert_allclose(sampled.std(axis=0), reference.std(axis=0), rtol=0.1, atol=0.01)
 
