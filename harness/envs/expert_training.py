@@ -142,17 +142,8 @@ RECIPES: Mapping[str, Recipe] = {
         },
         normalize=True,
     ),
-}
-
-#: Recipes whose expert is not committed yet (too long to train on the shared
-#: machine so far); a long one trains in chunks from a checkpoint folder
-#: (``harness expert train ENV --checkpoint DIR``, off-policy recipes). An entry
-#: moves to :data:`RECIPES`, and its bar to :data:`harness.envs.experts.BARS`,
-#: once its expert is trained and clears the bar: lunarlander-continuous 200
-#: (the zoo's SAC scores 278).
-UNFINISHED: Mapping[str, Recipe] = {
     # The zoo's PPO settings (hyperparams/ppo.yml), the same as discrete
-    # LunarLander's: 1,000,000 steps, about 13 minutes on one core there.
+    # LunarLander's: 1,000,000 steps, 22 minutes on one core beside a sweep.
     "lunarlander-continuous": Recipe(
         env="lunarlander-continuous",
         algo="ppo",
@@ -168,6 +159,14 @@ UNFINISHED: Mapping[str, Recipe] = {
         },
     ),
 }
+
+#: Recipes whose expert is not committed yet (too long to train on the shared
+#: machine so far); a long one trains in chunks from a checkpoint folder
+#: (``harness expert train ENV --checkpoint DIR``, off-policy recipes). An entry
+#: moves to :data:`RECIPES`, and its bar to :data:`harness.envs.experts.BARS`,
+#: once its expert is trained and clears the bar. Every shipped environment's
+#: expert is trained now.
+UNFINISHED: Mapping[str, Recipe] = {}
 
 
 def recipe_of(name: str) -> Recipe:

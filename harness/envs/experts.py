@@ -66,6 +66,7 @@ BARS: Mapping[str, float] = {
     "seals-acrobot": -90.0,
     "pendulum": -200.0,
     "mountaincar-continuous": 90.0,
+    "lunarlander-continuous": 200.0,
 }
 
 #: Environments that load another environment's trained expert: the fixed-horizon

@@ -32,7 +32,11 @@ TRAINED = sorted(name for name in EXPECTED if name in RECIPES)
 
 #: CI-fast check of the greedy expert: (episodes, least mean return). Looser than
 #: the 100-episode bars of `harness expert check` (BARS), which few episodes can miss.
-FAST_BOUNDS = {"pendulum": (5, -250.0), "mountaincar-continuous": (3, 80.0)}
+FAST_BOUNDS = {
+    "pendulum": (5, -250.0),
+    "mountaincar-continuous": (3, 80.0),
+    "lunarlander-continuous": (5, 100.0),
+}
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
