@@ -123,3 +123,12 @@ def test_check_passes_and_fails_against_the_bar(capsys, monkeypatch) -> None:
     assert main(["expert", "check", "--env", "gridworld"]) == 1
     captured = capsys.readouterr()
     assert "FAIL" in captured.out and "below the bar: gridworld" in captured.err
+
+
+def test_check_side_by_side_prints_the_same_table(capsys) -> None:
+    flags = ["expert", "check", "--env", "gridworld", "--env", "cartpole", "--episodes", "3"]
+    assert main([*flags, "--workers", "1"]) == 0
+    serial = capsys.readouterr().out
+    assert main([*flags, "--workers", "2"]) == 0
+    assert capsys.readouterr().out == serial
+    assert "cartpole" in serial and "gridworld" in serial

@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -69,6 +70,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     check.add_argument("--episodes", type=int, default=100, help="episodes per expert")
     check.add_argument("--seed", type=int, default=0, help="seed of the environment resets")
+    check.add_argument(
+        "--workers",
+        type=int,
+        default=min(2, os.cpu_count() or 1),
+        help="experts evaluated side by side, one process each (default: up to 2)",
+    )
 
     refs = actions.add_parser(
         "references", help="measure random and expert returns and store them as package data"
@@ -122,32 +129,51 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _greedy_returns(name: str, episodes: int, seed: int) -> tuple[float, float]:
+    """Return the mean and deviation of ``name``'s greedy expert over ``episodes`` episodes."""
+    from harness import plugins
+    from harness.evaluation import evaluate
+
+    spec = plugins.get_env(name)
+    returns = evaluate(spec.load_expert(seed), spec, episodes=episodes, seed=seed).returns
+    return float(returns.mean()), float(returns.std())
+
+
 def _check(args: argparse.Namespace) -> int:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
     from rich.console import Console
     from rich.table import Table
 
-    from harness import plugins
     from harness.envs.experts import BARS, SHARED_EXPERTS
-    from harness.evaluation import evaluate
 
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}.")
     table = Table(title=f"experts, greedy, {args.episodes} episodes", title_justify="left")
     for column in ("env", "mean", "std", "bar", "result"):
         table.add_column(column)
     failed = []
     # A twin's expert is its twin's model file, checked under the twin's name; its
     # returns on the fixed-horizon task equal the twin's (tests/tasks/test_fixed_horizon.py).
-    for name in args.env or sorted(set(BARS) - set(SHARED_EXPERTS)):
-        spec = plugins.get_env(name)
-        returns = evaluate(
-            spec.load_expert(args.seed), spec, episodes=args.episodes, seed=args.seed
-        ).returns
-        ok = float(returns.mean()) >= BARS[name]
+    names = args.env or sorted(set(BARS) - set(SHARED_EXPERTS))
+    episodes, seeds = [args.episodes] * len(names), [args.seed] * len(names)
+    workers = min(args.workers, len(names))
+    if workers == 1:
+        results = list(map(_greedy_returns, names, episodes, seeds))
+    else:
+        # Each evaluation is seeded on its own, so running them side by side changes no number.
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            results = list(pool.map(_greedy_returns, names, episodes, seeds))
+    for name, (mean, std) in zip(names, results, strict=True):
+        ok = mean >= BARS[name]
         if not ok:
             failed.append(name)
         table.add_row(
             name,
-            f"{returns.mean():.2f}",
-            f"{returns.std():.2f}",
+            f"{mean:.2f}",
+            f"{std:.2f}",
             f"{BARS[name]:g}",
             "[green]pass[/green]" if ok else "[red]FAIL[/red]",
         )
