@@ -63,6 +63,16 @@ class Recipe:
     source: str = "rl-baselines3-zoo hyperparams"
 
 
+#: The zoo's PPO settings of LunarLander, discrete and continuous alike.
+_LUNAR_LANDER_PPO: Mapping[str, Any] = {
+    "n_steps": 1024,
+    "batch_size": 64,
+    "gae_lambda": 0.98,
+    "gamma": 0.999,
+    "n_epochs": 4,
+    "ent_coef": 0.01,
+}
+
 RECIPES: Mapping[str, Recipe] = {
     "cartpole": Recipe(
         env="cartpole",
@@ -101,14 +111,7 @@ RECIPES: Mapping[str, Recipe] = {
         algo="ppo",
         n_timesteps=1_000_000,
         n_envs=16,
-        hyperparams={
-            "n_steps": 1024,
-            "batch_size": 64,
-            "gae_lambda": 0.98,
-            "gamma": 0.999,
-            "n_epochs": 4,
-            "ent_coef": 0.01,
-        },
+        hyperparams=_LUNAR_LANDER_PPO,
     ),
     # Box actions. Pendulum: the zoo's SAC settings (hyperparams/sac.yml).
     "pendulum": Recipe(
@@ -149,14 +152,7 @@ RECIPES: Mapping[str, Recipe] = {
         algo="ppo",
         n_timesteps=1_000_000,
         n_envs=16,
-        hyperparams={
-            "n_steps": 1024,
-            "batch_size": 64,
-            "gae_lambda": 0.98,
-            "gamma": 0.999,
-            "n_epochs": 4,
-            "ent_coef": 0.01,
-        },
+        hyperparams=_LUNAR_LANDER_PPO,
     ),
 }
 

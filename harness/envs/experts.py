@@ -189,7 +189,6 @@ class SB3Expert(Policy):
         import torch
         from stable_baselines3.common.distributions import CategoricalDistribution
         from stable_baselines3.common.policies import ActorCriticPolicy
-        from stable_baselines3.common.preprocessing import preprocess_obs
 
         policy = self.model.policy
         if not (
@@ -197,12 +196,19 @@ class SB3Expert(Policy):
             and isinstance(policy.action_dist, CategoricalDistribution)
         ):
             return None
-        space = self.model.observation_space
-        batch = torch.as_tensor(obs.reshape(-1, *space.shape))
         with torch.no_grad():
-            x = preprocess_obs(batch, space, normalize_images=policy.normalize_images)
-            latent = policy.mlp_extractor.forward_actor(policy.pi_features_extractor(x))
+            latent = self._actor_latent(obs)
             return policy.action_net(latent).numpy().astype(np.float64)
+
+    def _actor_latent(self, obs: np.ndarray) -> Any:
+        """Return an actor-critic policy's actor latent of ``obs`` (a torch tensor)."""
+        import torch
+        from stable_baselines3.common.preprocessing import preprocess_obs
+
+        policy, space = self.model.policy, self.model.observation_space
+        batch = torch.as_tensor(obs.reshape(-1, *space.shape))
+        x = preprocess_obs(batch, space, normalize_images=policy.normalize_images)
+        return policy.mlp_extractor.forward_actor(policy.pi_features_extractor(x))
 
     def _squashed_gaussian(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """Return the pre-squash mean and deviation of a SAC or TQC actor, else ``None``.
@@ -245,7 +251,6 @@ class SB3Expert(Policy):
             StateDependentNoiseDistribution,
         )
         from stable_baselines3.common.policies import ActorCriticPolicy
-        from stable_baselines3.common.preprocessing import preprocess_obs
 
         policy = self.model.policy
         if not isinstance(policy, ActorCriticPolicy) or policy.squash_output:
@@ -253,11 +258,8 @@ class SB3Expert(Policy):
         dist = policy.action_dist
         if not isinstance(dist, (DiagGaussianDistribution, StateDependentNoiseDistribution)):
             return None
-        space = self.model.observation_space
-        batch = torch.as_tensor(obs.reshape(-1, *space.shape))
         with torch.no_grad():
-            x = preprocess_obs(batch, space, normalize_images=policy.normalize_images)
-            latent = policy.mlp_extractor.forward_actor(policy.pi_features_extractor(x))
+            latent = self._actor_latent(obs)
             mean = policy.action_net(latent)
             if isinstance(dist, StateDependentNoiseDistribution):
                 normal = dist.proba_distribution(mean, policy.log_std, latent).distribution
