@@ -116,9 +116,7 @@ def demo_transitions(
                 f"demonstration {index}: acts[{bad[0]}] = {acts[bad[0]]} is not an action "
                 f"of {task.action_space} (task '{task.env}')."
             )
-        offset = int(rng.integers(subsample)) if subsample > 1 else 0
-        observations.append(np.asarray(traj.obs)[:-1][offset::subsample])
-        actions.append(acts[offset::subsample].astype(np.int64))
+        _append_subsampled(observations, actions, traj, acts.astype(np.int64), subsample, rng)
     return np.concatenate(observations), np.concatenate(actions)
 
 
@@ -142,7 +140,19 @@ def _box_transitions(
                 f"demonstration {index}: acts[{bad[0]}] = {acts[bad[0]].tolist()} is not an "
                 f"action of {space} (task '{task.env}')."
             )
-        offset = int(rng.integers(subsample)) if subsample > 1 else 0
-        observations.append(np.asarray(traj.obs)[:-1][offset::subsample])
-        actions.append(acts[offset::subsample].astype(np.float32))
+        _append_subsampled(observations, actions, traj, acts.astype(np.float32), subsample, rng)
     return np.concatenate(observations), np.concatenate(actions)
+
+
+def _append_subsampled(
+    observations: list[np.ndarray],
+    actions: list[np.ndarray],
+    traj: Trajectory,
+    acts: np.ndarray,
+    subsample: int,
+    rng: np.random.Generator,
+) -> None:
+    """Append every ``subsample``-th pair of ``traj`` (random offset) to the two lists."""
+    offset = int(rng.integers(subsample)) if subsample > 1 else 0
+    observations.append(np.asarray(traj.obs)[:-1][offset::subsample])
+    actions.append(acts[offset::subsample])

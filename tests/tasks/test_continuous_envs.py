@@ -1,8 +1,9 @@
-"""The Box-action environments: catalog entries, seeded SAC experts, resumable training."""
+"""The Box-action environments: catalog entries, seeded SAC and PPO experts, resumable training."""
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 
 import gymnasium as gym
@@ -158,29 +159,23 @@ def _tiny_recipe() -> expert_training.Recipe:
 
 def test_chunked_training_stops_resumes_and_writes_the_expert(tmp_path) -> None:
     spec = plugins.get_env("pendulum")
-    recipe, checkpoint = _tiny_recipe(), tmp_path / "checkpoint"
-    stopped = expert_training.train(
+    checkpoint = tmp_path / "checkpoint"
+    train = functools.partial(
+        expert_training.train,
         spec,
-        recipe,
+        _tiny_recipe(),
         folder=tmp_path,
         eval_episodes=1,
         checkpoint=checkpoint,
         checkpoint_every=100,
-        stop_at=200,
     )
+    stopped = train(stop_at=200)
     assert stopped is None and not (tmp_path / "pendulum.zip").exists()
     paths = expert_checkpoints.CheckpointPaths.of(checkpoint / "pendulum", "pendulum")
     progress = json.loads(paths.progress.read_text())
     # Each chunk's stopping step is not stored (its successor was never seen).
     assert (progress["num_timesteps"], progress["buffer_pos"]) == (200, 198)
-    record = expert_training.train(
-        spec,
-        recipe,
-        folder=tmp_path,
-        eval_episodes=1,
-        checkpoint=checkpoint,
-        checkpoint_every=100,
-    )
+    record = train()
     assert record is not None and record["checkpoint_every"] == 100
     assert json.loads(paths.progress.read_text())["num_timesteps"] == 300
     assert experts.load_trained("pendulum", 0, tmp_path).model.num_timesteps == 300
