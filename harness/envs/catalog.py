@@ -116,7 +116,8 @@ BUILTIN = (
 # Box-action environments (issue 15). Their experts are SAC agents with a
 # squashed Gaussian policy; their feature maps follow the discrete versions'
 # reasoning: RBFs for MountainCar's two state dimensions, random Fourier
-# features for Pendulum's (cos, sin, velocity) and the lander's eight.
+# features for Pendulum's (cos, sin, velocity), the lander's eight and the
+# hopper's eleven (MuJoCo joint positions and velocities).
 
 PENDULUM = EnvSpec(
     name="pendulum",
@@ -149,5 +150,15 @@ LUNARLANDER_CONTINUOUS = EnvSpec(
     make_kwargs={"continuous": True},
 )
 
+HOPPER = EnvSpec(
+    name="hopper",
+    gym_id="Hopper-v4",
+    horizon=1000,
+    description="Hop forward on a MuJoCo leg with three joint torques in [-1, 1]; ends on a fall.",
+    expert=_TRAINED_EXPERT,
+    features=FourierFeatures(),
+    episode_end="failure",
+)
+
 #: The Box-action environments, in ``harness list`` order after :data:`BUILTIN`.
-CONTINUOUS = (PENDULUM, MOUNTAINCAR_CONTINUOUS, LUNARLANDER_CONTINUOUS)
+CONTINUOUS = (PENDULUM, MOUNTAINCAR_CONTINUOUS, LUNARLANDER_CONTINUOUS, HOPPER)

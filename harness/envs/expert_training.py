@@ -39,15 +39,18 @@ class Recipe:
 
     Attributes:
         env: Registry name of the environment.
-        algo: ``"ppo"`` or ``"sac"`` (stable-baselines3), ``"trpo"`` or ``"tqc"``
-            (sb3-contrib).
+        algo: ``"ppo"`` or ``"sac"`` (stable-baselines3), ``"trpo"``, ``"tqc"``
+            or ``"ars"`` (sb3-contrib).
         n_timesteps: Total environment steps of training.
         n_envs: Parallel training environments (``DummyVecEnv``, one process).
         hyperparams: Keyword arguments of the algorithm's constructor (JSON
             values; ``policy_kwargs`` is a dict); a value ``"lin_X"`` is a
             schedule decaying linearly from ``X`` to 0.
         normalize: Whether training wraps the environments in ``VecNormalize``
-            (observations and rewards; rewards are discounted with ``gamma``).
+            (observations, and rewards unless ``normalize_reward`` is false;
+            rewards are discounted with ``gamma``).
+        normalize_reward: With ``normalize``, whether rewards are normalized too.
+        policy: The stable-baselines3 policy name (``"LinearPolicy"`` for ARS).
         seed: Seed of the agent and of the training environments.
         source: Where the hyperparameters come from.
 
@@ -59,6 +62,8 @@ class Recipe:
     n_envs: int
     hyperparams: Mapping[str, Any] = field(default_factory=dict)
     normalize: bool = False
+    normalize_reward: bool = True
+    policy: str = "MlpPolicy"
     seed: int = 0
     source: str = "rl-baselines3-zoo hyperparams"
 
@@ -158,11 +163,32 @@ RECIPES: Mapping[str, Recipe] = {
 
 #: Recipes whose expert is not committed yet (too long to train on the shared
 #: machine so far); a long one trains in chunks from a checkpoint folder
-#: (``harness expert train ENV --checkpoint DIR``, off-policy recipes). An entry
+#: (``harness expert train ENV --checkpoint DIR``, off-policy and ARS recipes). An entry
 #: moves to :data:`RECIPES`, and its bar to :data:`harness.envs.experts.BARS`,
-#: once its expert is trained and clears the bar. Every shipped environment's
-#: expert is trained now.
-UNFINISHED: Mapping[str, Recipe] = {}
+#: once its expert is trained and clears the bar.
+UNFINISHED: Mapping[str, Recipe] = {
+    # The zoo's ARS settings (hyperparams/ars.yml, Hopper-v3; zoo score 3344):
+    # a linear policy on normalized observations, 7,000,000 steps at 350-550
+    # steps per second here beside a sweep, so it trains in chunks. SAC (zoo
+    # 2326) ran 11-15 steps per second on this machine (1,000,000 steps: about
+    # a day) and PPO's zoo score, 2410, is under the bar.
+    "hopper": Recipe(
+        env="hopper",
+        algo="ars",
+        n_timesteps=7_000_000,
+        n_envs=1,
+        hyperparams={
+            "learning_rate": 0.01,
+            "delta_std": 0.025,
+            "n_delta": 8,
+            "n_top": 4,
+            "alive_bonus_offset": -1,
+        },
+        normalize=True,
+        normalize_reward=False,
+        policy="LinearPolicy",
+    ),
+}
 
 
 def recipe_of(name: str) -> Recipe:
@@ -216,7 +242,7 @@ def train(
         verbose: stable-baselines3 verbosity (1 logs every update).
         eval_episodes: Episodes of the greedy and the sampled evaluation
             recorded under ``"evaluation"``.
-        checkpoint: Folder of a resumable run (off-policy recipes only): the
+        checkpoint: Folder of a resumable run (off-policy and ARS recipes): the
             run resumes from it if it holds a checkpoint, and saves one every
             ``checkpoint_every`` steps. ``None`` trains in one go.
         checkpoint_every: Steps between checkpoints.
@@ -242,9 +268,11 @@ def train(
     torch.set_num_threads(1)
     venv = make_vec_env(lambda: spec.make_env(), n_envs=recipe.n_envs, seed=recipe.seed)
     if recipe.normalize:
-        venv = VecNormalize(venv, gamma=recipe.hyperparams.get("gamma", 0.99))
+        venv = VecNormalize(
+            venv, norm_reward=recipe.normalize_reward, gamma=recipe.hyperparams.get("gamma", 0.99)
+        )
     model = algorithm_class(recipe.algo)(
-        "MlpPolicy",
+        recipe.policy,
         venv,
         seed=recipe.seed,
         device="cpu",
@@ -274,7 +302,7 @@ def train(
         "env": spec.name,
         "gym_id": spec.gym_id,
         "recipe": dataclasses.asdict(recipe),
-        "policy": "MlpPolicy",
+        "policy": recipe.policy,
         "train_seconds": round(seconds, 1),
         "torch_threads": 1,
         # A chunked run restarts its training episode at every checkpoint.
@@ -311,14 +339,26 @@ def _learn_in_chunks(
 ) -> tuple[Any, float]:
     """Train ``model`` from the checkpoint in ``folder`` (if any), saving one every ``every`` steps.
 
+    Off-policy agents stop after exactly ``every`` steps; an ARS chunk ends
+    after the update (``2 * n_delta`` episodes) that reaches them.
+
     Returns the agent and the training seconds of the whole run so far.
     """
+    from sb3_contrib import ARS
     from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
     from harness.envs import expert_checkpoints
 
-    if not isinstance(model, OffPolicyAlgorithm):
-        raise ValueError(f"Resumable training needs an off-policy recipe, not {recipe.algo!r}.")
+    off_policy = isinstance(model, OffPolicyAlgorithm)
+    if not (off_policy or isinstance(model, ARS)):
+        raise ValueError(
+            f"Resumable training needs an off-policy or ARS recipe, not {recipe.algo!r}."
+        )
+    if not off_policy and any(
+        isinstance(value, str) and value.startswith("lin_") for value in recipe.hyperparams.values()
+    ):
+        # ARS counts each chunk's progress from 0, which a schedule would see.
+        raise ValueError("Resumable ARS training needs constant hyperparameters, not schedules.")
     paths = expert_checkpoints.CheckpointPaths.of(folder, recipe.env)
     seconds = 0.0
     if paths.exists():
@@ -329,23 +369,26 @@ def _learn_in_chunks(
         model = algorithm_class(recipe.algo).load(
             paths.model, env=venv, device="cpu", custom_objects=schedules
         )
-        seconds = expert_checkpoints.restore(model, paths)["train_seconds"]
+        seconds = expert_checkpoints.restore(model, paths, venv)["train_seconds"]
         model.set_random_seed(recipe.seed + model.num_timesteps)
         venv.seed(recipe.seed + model.num_timesteps)
     target = recipe.n_timesteps if stop_at is None else min(stop_at, recipe.n_timesteps)
     while model.num_timesteps < target:
         steps = min(every, target - model.num_timesteps)
         start = time.perf_counter()
-        # Counting against the recipe's total keeps the learning-rate schedule
-        # on the whole run; the callback ends this chunk after `steps` steps.
-        model.learn(
-            total_timesteps=recipe.n_timesteps - model.num_timesteps,
-            reset_num_timesteps=False,
-            callback=expert_checkpoints.StopAfter(steps),
-        )
+        if off_policy:
+            # Counting against the recipe's total keeps the learning-rate schedule
+            # on the whole run; the callback ends this chunk after `steps` steps.
+            model.learn(
+                total_timesteps=recipe.n_timesteps - model.num_timesteps,
+                reset_num_timesteps=False,
+                callback=expert_checkpoints.StopAfter(steps),
+            )
+        else:
+            model.learn(total_timesteps=steps, reset_num_timesteps=False)
         seconds += time.perf_counter() - start
         # The stopping step was not stored: restart at a fresh episode (the
         # interrupted one stays in the buffer as a truncated episode).
         model._last_obs = None
-        expert_checkpoints.save(model, paths, seconds)
+        expert_checkpoints.save(model, paths, seconds, venv)
     return model, seconds

@@ -3,7 +3,8 @@
 Each expert is a stable-baselines3 agent (PPO, or sb3-contrib's TRPO like the
 paper's experts) with a stochastic categorical policy, or for Box actions a SAC
 (stable-baselines3) or TQC (sb3-contrib) agent with a tanh-squashed Gaussian
-policy or a PPO agent with a Gaussian one, trained by its recipe
+policy, a PPO agent with a Gaussian one, or an sb3-contrib ARS agent with a
+deterministic linear policy, trained by its recipe
 (:mod:`harness.envs.expert_training`). This module loads them: the trained
 files ship as package data in ``harness/envs/experts/``:
 
@@ -24,7 +25,8 @@ generator (categorical policies, the squashed Gaussians of SAC and TQC and the
 Gaussians of actor-critic agents such as PPO, with or without gSDE; an
 unsquashed Gaussian's sample is clipped to the action bounds, as
 stable-baselines3's ``predict`` clips it), or with torch's generator reseeded
-from it inside ``fork_rng`` (other distributions). The same seed therefore
+from it inside ``fork_rng`` (other distributions; ARS's linear policy has no
+noise, so its sampled actions are its greedy ones). The same seed therefore
 gives the same actions, whatever else the process does with global random
 state. Greedy actions are stable-baselines3's deterministic ones: the most
 probable action of a categorical policy, the (squashed or clipped) mean of a
@@ -80,7 +82,7 @@ SHARED_EXPERTS: Mapping[str, str] = {
     "seals-acrobot": "acrobot",
 }
 
-Algorithm = Literal["ppo", "trpo", "sac", "tqc"]
+Algorithm = Literal["ppo", "trpo", "sac", "tqc", "ars"]
 
 
 EXPERTS_PACKAGE = "harness.envs"
@@ -309,7 +311,13 @@ def algorithm_class(algo: Algorithm) -> type[BaseAlgorithm]:
         from sb3_contrib import TQC
 
         return TQC
-    raise ValueError(f"Unknown expert algorithm {algo!r}; expected 'ppo', 'trpo', 'sac' or 'tqc'.")
+    if algo == "ars":
+        from sb3_contrib import ARS
+
+        return ARS
+    raise ValueError(
+        f"Unknown expert algorithm {algo!r}; expected 'ppo', 'trpo', 'sac', 'tqc' or 'ars'."
+    )
 
 
 def expert_paths(name: str, folder: Path | None = None) -> tuple[Path, Path]:

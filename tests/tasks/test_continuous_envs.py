@@ -26,6 +26,7 @@ EXPECTED = {
         "success",
         {"continuous": True},
     ),
+    "hopper": ("Hopper-v4", 1000, FourierFeatures, "failure", {}),
 }
 
 #: The committed Box-action experts.
@@ -210,6 +211,46 @@ def test_checkpoint_buffer_round_trips_exactly(tmp_path) -> None:
         np.testing.assert_array_equal(
             getattr(fresh.replay_buffer, name), getattr(model.replay_buffer, name)
         )
+
+
+def test_ars_trains_in_chunks_and_keeps_its_normalization(tmp_path) -> None:
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    spec = plugins.get_env("hopper")
+    base = expert_training.recipe_of("hopper")
+    recipe = dataclasses.replace(
+        base, n_timesteps=2_000, hyperparams={**base.hyperparams, "n_delta": 2, "n_top": 1}
+    )
+    checkpoint = tmp_path / "checkpoint"
+    train = functools.partial(
+        expert_training.train,
+        spec,
+        recipe,
+        folder=tmp_path,
+        eval_episodes=1,
+        checkpoint=checkpoint,
+        checkpoint_every=500,
+    )
+    assert train(stop_at=800) is None
+    paths = expert_checkpoints.CheckpointPaths.of(checkpoint / "hopper", "hopper")
+    done = json.loads(paths.progress.read_text())["num_timesteps"]
+    # A chunk ends after the ARS update (2 * n_delta episodes) that reaches it.
+    assert 800 <= done < 2_000 and not paths.buffer.exists()
+    venv = VecNormalize(make_vec_env(spec.make_env, n_envs=1), norm_reward=False)
+    expert_checkpoints.restore(experts.algorithm_class("ars").load(paths.model), paths, venv)
+    with np.load(paths.normalization, allow_pickle=False) as stats:
+        np.testing.assert_array_equal(venv.obs_rms.mean, stats["obs_rms.mean"])
+        assert venv.obs_rms.count == float(stats["obs_rms.count"]) > done / 2
+    record = train()
+    assert record is not None and record["policy"] == "LinearPolicy"
+    assert record["recipe"]["normalize_reward"] is False
+    expert = experts.load_trained("hopper", 0, tmp_path)
+    assert expert.model.num_timesteps >= 2_000
+    obs = np.zeros((3, 11))
+    # The linear policy has no noise: sampled actions are the greedy ones.
+    greedy = expert.predict(obs, deterministic=True)[0]
+    np.testing.assert_array_equal(expert.predict(obs)[0], greedy)
 
 
 def test_stop_at_needs_a_checkpoint() -> None:

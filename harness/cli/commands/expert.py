@@ -45,7 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--checkpoint",
         type=Path,
         default=None,
-        help="folder of a resumable run (off-policy recipes): resume from it, save to it",
+        help="folder of a resumable run (off-policy and ARS recipes): resume from it, save to it",
     )
     train.add_argument(
         "--checkpoint-every",
