@@ -83,7 +83,9 @@ def rollouts(
         env.close()
 
 
-def generate(spec: EnvSpec, n: int, *, seed: int, deterministic: bool = False) -> Demonstrations:
+def generate(
+    spec: EnvSpec, n: int, *, seed: int, deterministic: bool | None = None
+) -> Demonstrations:
     """Sample ``n`` expert demonstrations of ``spec``, reproducibly.
 
     How is the environment's business (:meth:`harness.envs.spec.EnvSpec.generate`:
@@ -93,7 +95,8 @@ def generate(spec: EnvSpec, n: int, *, seed: int, deterministic: bool = False) -
         spec: The environment.
         n: Number of demonstrations.
         seed: Seed of everything random: the expert's sampling and the resets.
-        deterministic: Greedy expert actions instead of sampled ones.
+        deterministic: Greedy expert actions instead of sampled ones; ``None``
+            leaves it to the environment (``spec.greedy_demonstrations``).
 
     """
     return spec.generate(n, seed=seed, deterministic=deterministic)

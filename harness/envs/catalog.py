@@ -148,6 +148,10 @@ LUNARLANDER_CONTINUOUS = EnvSpec(
     features=FourierFeatures(),
     episode_end="success",
     make_kwargs={"continuous": True},
+    # Its PPO expert keeps a wide Gaussian (the zoo's entropy bonus): sampled,
+    # it scores 136.5 over 100 episodes against 246.4 greedy, about 0.75
+    # normalized, so its demonstrations are its greedy actions.
+    greedy_demonstrations=True,
 )
 
 HOPPER = EnvSpec(

@@ -88,6 +88,10 @@ class EnvSpec:
         make_kwargs: Extra keyword arguments of ``gymnasium.make``.
         reference_package: Package whose data file ``references.json`` holds
             this environment's :class:`ReferenceReturns`.
+        greedy_demonstrations: Whether the expert demonstrates with its greedy
+            actions rather than samples of its policy: for an expert whose
+            exploration noise costs much of its return, so that the clean
+            demonstrations show the task done well.
 
     """
 
@@ -101,6 +105,7 @@ class EnvSpec:
     kind: Literal["gymnasium", "pettingzoo"] = "gymnasium"
     make_kwargs: Mapping[str, Any] = field(default_factory=dict)
     reference_package: str = "harness.envs"
+    greedy_demonstrations: bool = False
 
     def make_env(self, render_mode: str | None = None) -> gym.Env:
         """Build a fresh environment with the horizon as its time limit."""
@@ -140,12 +145,16 @@ class EnvSpec:
         """Return the expert policy (SB3 ``predict`` convention), seeded."""
         return resolve(self.expert)(self, seed)
 
-    def generate(self, n: int, *, seed: int, deterministic: bool = False) -> Demonstrations:
+    def generate(self, n: int, *, seed: int, deterministic: bool | None = None) -> Demonstrations:
         """Sample ``n`` expert demonstrations (see :func:`harness.demos.generate`).
 
         A single agent's expert episodes by default
-        (:func:`harness.demos.sampling.expert_demonstrations`).
+        (:func:`harness.demos.sampling.expert_demonstrations`); greedy or
+        sampled actions as ``deterministic`` says, else as
+        :attr:`greedy_demonstrations` says.
         """
+        if deterministic is None:
+            deterministic = self.greedy_demonstrations
         return expert_demonstrations(self, n, seed=seed, deterministic=deterministic)
 
     def evaluate(

@@ -161,7 +161,7 @@ class MultiAgentEnvSpec(EnvSpec):
             raise ValueError(f"Environment '{self.name}' declares no adversarial policy.")
         return resolve(self.adversary)(self, seed)
 
-    def generate(self, n: int, *, seed: int, deterministic: bool = False) -> Demonstrations:
+    def generate(self, n: int, *, seed: int, deterministic: bool | None = None) -> Demonstrations:
         """Sample ``n`` joint expert demonstrations as per-agent trajectories.
 
         Seeded like :func:`harness.demos.generate`: joint episode ``i`` starts
@@ -171,7 +171,8 @@ class MultiAgentEnvSpec(EnvSpec):
         Args:
             n: Number of joint episodes; the dataset holds ``n * n_agents`` trajectories.
             seed: Seed of the expert's sampling and of the environment's resets.
-            deterministic: Greedy expert actions instead of sampled ones.
+            deterministic: Greedy expert actions instead of sampled ones
+                (``None``: as :attr:`greedy_demonstrations` says).
 
         Returns:
             The per-agent dataset, with the team layout in ``info["team"]``.
@@ -182,6 +183,8 @@ class MultiAgentEnvSpec(EnvSpec):
 
         if n < 1:
             raise ValueError(f"Need at least one demonstration, got n={n}.")
+        if deterministic is None:
+            deterministic = self.greedy_demonstrations
         expert = self.load_expert(policy_seed(seed))
         seeds = episode_seeds(seed, n)
         episodes = rollout_joint(

@@ -119,16 +119,18 @@ def _progress(console: Console, enabled: bool) -> Progress:
 
 
 class _Interrupts:
-    """Turns the first Ctrl-C into a flag the sweep loop checks between rows.
+    """Turns the first Ctrl-C or SIGTERM into a flag the sweep loop checks between rows.
 
-    So a row the executor handed back is always written, never lost half-way;
-    a second Ctrl-C raises ``KeyboardInterrupt`` at once. Outside the main
-    thread (where handlers cannot be installed) Ctrl-C raises as usual.
+    So a row the executor handed back is always written, never lost half-way,
+    and the executor shuts its workers down; a second signal raises
+    ``KeyboardInterrupt`` at once. SIGTERM is what ``kill PID`` and cluster
+    schedulers send before they kill. Outside the main thread (where handlers
+    cannot be installed) both act as usual.
     """
 
     def __init__(self) -> None:
         self.requested = False
-        self._previous: Any = None
+        self._previous: dict[int, Any] = {}
 
     def _handle(self, signum: int, frame: Any) -> None:
         if self.requested:
@@ -136,17 +138,17 @@ class _Interrupts:
         self.requested = True
 
     def __enter__(self) -> _Interrupts:
+        if threading.current_thread() is not threading.main_thread():
+            return self
         # A process started with Ctrl-C ignored (nohup, a background job) keeps ignoring it.
-        if (
-            threading.current_thread() is threading.main_thread()
-            and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN
-        ):
-            self._previous = signal.signal(signal.SIGINT, self._handle)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            if signal.getsignal(sig) is not signal.SIG_IGN:
+                self._previous[sig] = signal.signal(sig, self._handle)
         return self
 
     def __exit__(self, *exc: object) -> None:
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
+        for sig, previous in self._previous.items():
+            signal.signal(sig, previous)
 
 
 def pending_jobs(jobs: Sequence[Job], statuses: dict[str, str], *, retry_failed: bool) -> list[Job]:

@@ -75,13 +75,16 @@ def start(args, log):
     )
 
 
-def stop_when(process, store, rows, sig):
+def stop_when(process, store, rows, sig, *, group=True):
     deadline = time.monotonic() + 120
     while stored(store) < rows:
         assert process.poll() is None, "the sweep ended before it could be stopped"
         assert time.monotonic() < deadline
         time.sleep(0.02)
-    os.killpg(process.pid, sig)
+    if group:
+        os.killpg(process.pid, sig)
+    else:
+        os.kill(process.pid, sig)
     code = process.wait(timeout=60)
     deadline = time.monotonic() + 15
     while live_members(process.pid) and time.monotonic() < deadline:
@@ -121,6 +124,24 @@ def test_interrupt_then_sigkill_then_resume_runs_every_job_once(tmp_path):
     assert sorted(r["job_key"] for r in rows) == sorted(j.key for j in jobs)
     assert all(r["status"] == "ok" for r in rows)
     assert numbers(rows) == numbers(run_job(job) for job in jobs)
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find orphaned workers")
+def test_sigterm_to_the_driver_alone_stops_the_sweep_and_its_workers(tmp_path):
+    suite, store, log_path = tmp_path / "s.toml", tmp_path / "s.sqlite", tmp_path / "log"
+    suite.write_text(SUITE)
+    args = ["run", "--suite", str(suite), "--store", str(store), "--workers", "2", "--no-progress"]
+    with log_path.open("w") as log:
+        # `kill PID` or a cluster scheduler signals the driver, not its workers.
+        process = start(args, log)
+        try:
+            assert stop_when(process, store, 2, signal.SIGTERM, group=False) == 130
+        finally:
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGKILL)
+    assert "Sweep 'cli-test' interrupted" in log_path.read_text()
+    rows = read_rows(store, decode=False)
+    assert 2 <= len(rows) < 36 and all(r["status"] == "ok" for r in rows)
 
 
 def test_a_corrupted_store_stops_the_run_with_exit_2(tmp_path, capsys):

@@ -84,6 +84,21 @@ def test_expert_demonstrations_are_deterministic_by_seed(name) -> None:
         assert {len(t.acts) for t in first} == {spec.horizon}
 
 
+def test_a_greedy_demonstrator_demonstrates_its_greedy_actions() -> None:
+    spec = plugins.get_env("lunarlander-continuous")
+    assert spec.greedy_demonstrations
+    demo = generate(spec, 1, seed=2)
+    traj = demo.trajectories[0]
+    expert = spec.load_expert(0)
+    greedy = expert.predict(traj.obs[:-1], deterministic=True)[0]
+    # One batch against one observation at a time: float32 rounding differs.
+    np.testing.assert_allclose(traj.acts, greedy, atol=1e-5)
+    assert demo.info["deterministic"] is True
+    sampled = generate(spec, 1, seed=2, deterministic=False)
+    assert sampled.info["deterministic"] is False
+    assert not np.array_equal(sampled.trajectories[0].acts[:5], traj.acts[:5])
+
+
 def _reference_samples(name: str, obs: np.ndarray) -> np.ndarray:
     """Draw actions for ``obs`` with a fresh copy of the agent's own torch sampling (the oracle)."""
     import torch

@@ -48,7 +48,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the sampling (default 0)")
     parser.add_argument(
-        "--deterministic", action="store_true", help="greedy expert actions instead of sampled"
+        "--deterministic",
+        action="store_true",
+        help="greedy expert actions (default: sampled, unless the env demonstrates greedily)",
     )
     parser.add_argument("--out", type=Path, required=True, help="dataset directory to create")
     parser.add_argument(
@@ -70,7 +72,9 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--allow-pickle only applies to --from-imitation.")
     spec = plugins.get_env(args.env)
     if args.n is not None:
-        dataset = demos.generate(spec, args.n, seed=args.seed, deterministic=args.deterministic)
+        # Without the flag the environment decides (its `greedy_demonstrations`).
+        greedy = True if args.deterministic else None
+        dataset = demos.generate(spec, args.n, seed=args.seed, deterministic=greedy)
     elif args.from_imitation is not None:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", demos.UnsafeImportWarning)
