@@ -26,15 +26,20 @@ weighted objective has no clean held-out set to select on), and every policy
 sees all pairs (the paper also describes training each policy on its own
 share of the data).
 
-Discrete actions only, for now: the paper defines BCND for continuous
-actions too (its MuJoCo experiments weight pairs by the ensemble's Gaussian
-density), but this implementation's ensemble is a softmax one
-(:mod:`harness.learners.tanh_ensemble`); a continuous task raises an error
-naming the space.
+Box actions, as in the paper's MuJoCo experiments: each member is a
+diagonal Gaussian like our BC's (the network gives the mean, one learned
+log standard deviation per action dimension, starting at 0), and ``R`` is the
+old ensemble's mean density of the demonstrated action. A density is not
+bounded by 1, so each round's ``R`` is divided by its largest value: Adam's
+steps do not change when the loss is scaled, so the objective is the
+paper's, and the weights stay in [0, 1]. The returned policy is the mixture of
+the members: greedy, the mean of their means; sampled, a uniformly chosen
+member's Gaussian draw.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -44,7 +49,7 @@ import numpy as np
 import torch
 
 from harness.learner import FitResult, Learner
-from harness.learners.policies import SoftmaxPolicy
+from harness.learners.policies import GaussianPolicy, SoftmaxPolicy
 from harness.learners.tanh_ensemble import (
     TanhEnsemble,
     member_batches,
@@ -54,7 +59,7 @@ from harness.learners.tanh_ensemble import (
 from harness.learners.transitions import (
     require_supported_spaces,
 )
-from harness.policy import Policy
+from harness.policy import BoxPolicy, Policy
 from harness.task import Task
 
 if TYPE_CHECKING:
@@ -112,6 +117,57 @@ class EnsemblePolicy(Policy):
         return np.mean([m.action_probabilities(observations) for m in self.members], axis=0)
 
 
+class GaussianEnsemblePolicy(BoxPolicy):
+    """The equal-weight mixture of diagonal-Gaussian policies over a ``Box``.
+
+    Greedy actions are the mixture's mean (the mean of the members' means);
+    a sampled action is a draw from one member chosen uniformly, per row.
+
+    Args:
+        action_space: The flat, bounded ``Box`` of the actions.
+        members: The Gaussian policies mixed.
+        seed: Seed of the generator that chooses members and draws actions.
+
+    """
+
+    def __init__(
+        self, action_space: gym.spaces.Box, members: Sequence[GaussianPolicy], seed: int
+    ) -> None:
+        super().__init__(
+            action_space.low,
+            action_space.high,
+            seed=seed,
+            observation_shape=members[0].observation_space.shape,
+        )
+        self.members = list(members)
+
+    def mean_action(self, observations: np.ndarray) -> np.ndarray:
+        """Return the mean of the members' mean actions, shape ``(N, d)``."""
+        return np.mean([m.mean_action(observations) for m in self.members], axis=0)
+
+    def draw_action(self, observations: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Return, per row, a Gaussian draw of a member chosen uniformly with ``rng``."""
+        means = np.stack([m.mean_action(observations) for m in self.members])
+        stds = np.exp(np.stack([m.log_std for m in self.members]))
+        chosen = rng.integers(len(self.members), size=means.shape[1])
+        rows = np.arange(means.shape[1])
+        noise = rng.standard_normal(means.shape[1:])
+        return means[chosen, rows] + noise * stds[chosen]
+
+
+def _gaussian_log_density(
+    means: torch.Tensor, log_std: torch.Tensor, actions: torch.Tensor
+) -> torch.Tensor:
+    """Return ``log N(a; mean, diag(exp(log_std))^2)`` per member and pair, shape ``(K, B)``.
+
+    ``means`` is ``(K, B, d)``, ``log_std`` ``(K, d)``, ``actions`` ``(K, B, d)``
+    or ``(B, d)``.
+    """
+    z = (actions - means) * torch.exp(-log_std).unsqueeze(1)
+    per_dim = -0.5 * z**2 - log_std.unsqueeze(1) - 0.5 * math.log(2 * math.pi)
+    return per_dim.sum(dim=-1)
+
+
 class BCND(Learner):
     """BCND (Sasaki and Yamashina 2021): BC ensembles reweighted by their own agreement."""
 
@@ -119,7 +175,8 @@ class BCND(Learner):
 
     def _fit(self, demos: Sequence[Trajectory], task: Task, *, seed: int) -> FitResult:
         opts = self.options
-        n_actions = require_supported_spaces(task, "BCND")
+        box = isinstance(task.action_space, gym.spaces.Box)
+        out_dim = require_supported_spaces(task, "BCND", box_actions=True)
         rng = np.random.default_rng(seed)
         standardization, x, acts, demo_of_step = standardized_pairs(demos, task, rng)
         steps = np.bincount(demo_of_step, minlength=len(demos))
@@ -134,28 +191,62 @@ class BCND(Learner):
         round_weights = []
         for _ in range(opts.n_rounds):
             round_weights.append(per_demo_mean(reward))
-            ensemble = TanhEnsemble(k, x.shape[1], opts.hidden_sizes, n_actions, generator)
-            optimizer = torch.optim.Adam(ensemble.parameters(), lr=opts.learning_rate)
+            ensemble = TanhEnsemble(k, x.shape[1], opts.hidden_sizes, out_dim, generator)
+            parameters = list(ensemble.parameters())
+            if box:
+                log_std = torch.nn.Parameter(torch.zeros(k, out_dim))
+                parameters.append(log_std)
+            optimizer = torch.optim.Adam(parameters, lr=opts.learning_rate)
             for _ in range(opts.n_batches):
                 idx = torch.as_tensor(member_batches(len(acts), k, opts.batch_size, rng))
-                log_probs = torch.log_softmax(ensemble(x[idx]), dim=-1)
-                log_pi = log_probs.gather(-1, acts[idx].unsqueeze(-1)).squeeze(-1)
+                if box:
+                    log_pi = _gaussian_log_density(ensemble(x[idx]), log_std, acts[idx])
+                else:
+                    log_probs = torch.log_softmax(ensemble(x[idx]), dim=-1)
+                    log_pi = log_probs.gather(-1, acts[idx].unsqueeze(-1)).squeeze(-1)
                 # Sum over members of each member's mean weighted loss.
                 loss = -(reward[idx] * log_pi).mean(dim=1).sum()
                 optimizer.zero_grad()
                 loss.backward()
                 optimizer.step()
             with torch.no_grad():
-                probs = torch.softmax(ensemble(x), dim=-1)
-                reward = probs.gather(-1, acts.expand(k, -1).unsqueeze(-1)).squeeze(-1).mean(0)
+                if box:
+                    log_density = _gaussian_log_density(ensemble(x), log_std, acts)
+                    log_mean = torch.logsumexp(log_density, dim=0) - math.log(k)
+                    reward = torch.exp(log_mean - log_mean.max())
+                else:
+                    probs = torch.softmax(ensemble(x), dim=-1)
+                    reward = probs.gather(-1, acts.expand(k, -1).unsqueeze(-1)).squeeze(-1).mean(0)
 
         final = np.asarray(per_demo_mean(reward))
-        members = [
-            SoftmaxPolicy(task.observation_space, standardization, ensemble.member_layers(m), seed)
-            for m in range(k)
-        ]
+        policy: Policy
+        if box:
+            stds = log_std.detach().numpy()
+            policy = GaussianEnsemblePolicy(
+                task.action_space,
+                [
+                    GaussianPolicy(
+                        task.observation_space,
+                        task.action_space,
+                        standardization,
+                        ensemble.member_layers(m),
+                        stds[m],
+                        seed,
+                    )
+                    for m in range(k)
+                ],
+                seed,
+            )
+        else:
+            members = [
+                SoftmaxPolicy(
+                    task.observation_space, standardization, ensemble.member_layers(m), seed
+                )
+                for m in range(k)
+            ]
+            policy = EnsemblePolicy(task.observation_space, members, seed)
         return FitResult(
-            policy=EnsemblePolicy(task.observation_space, members, seed),
+            policy=policy,
             weights=final / final.max(),
             diagnostics={"round_weights": round_weights, "final_weights": final.tolist()},
         )

@@ -104,3 +104,77 @@ def test_log_complement_is_the_log_of_the_other_actions_probability():
 def test_bcnd_rejects_zero_rounds():
     with pytest.raises(ValueError, match=re.escape("n_rounds must be >= 1, got 0.")):
         BCND({"n_rounds": "0"})
+
+
+@pytest.fixture(scope="module")
+def mirrored_pendulum():
+    """Eight expert Pendulum demonstrations and two with every torque mirrored (a -> -a)."""
+    from harness.demos import generate
+
+    clean = list(generate(plugins.get_env("pendulum"), 8, seed=0).trajectories)
+    mirrored = [
+        Trajectory(obs=t.obs, acts=-t.acts, infos=None, terminal=t.terminal) for t in clean[:2]
+    ]
+    return [*clean, *mirrored]
+
+
+def test_box_round_weights_are_the_first_ensembles_mean_density(mirrored_pendulum):
+    from scipy.stats import norm
+
+    task = plugins.get_env("pendulum").task()
+    first = BCND({**SMALL, "n_rounds": 1}).fit(mirrored_pendulum, task, seed=0)
+    two = BCND({**SMALL, "n_rounds": 2}).fit(mirrored_pendulum, task, seed=0)
+    # Independent computation: each member's NumPy Gaussian density with SciPy,
+    # the members' mean per pair, divided by its largest value over all pairs.
+    members = first.policy.members
+    densities = [
+        np.mean(
+            [
+                norm.pdf(t.acts, m.mean_action(t.obs[:-1]), np.exp(m.log_std)).prod(axis=1)
+                for m in members
+            ],
+            axis=0,
+        )
+        for t in mirrored_pendulum
+    ]
+    top = max(d.max() for d in densities)
+    expected = [float(np.mean(d / top)) for d in densities]
+    np.testing.assert_allclose(two.diagnostics["round_weights"][1], expected, rtol=1e-4)
+    np.testing.assert_allclose(first.weights, np.asarray(expected) / max(expected), rtol=1e-4)
+
+
+def test_box_rounds_trust_the_mirrored_demonstrations_less(mirrored_pendulum):
+    task = plugins.get_env("pendulum").task()
+    result = BCND({**SMALL, "n_rounds": 3}).fit(mirrored_pendulum, task, seed=0)
+    assert result.weights[8:].max() < result.weights[:8].min()
+    assert np.all((result.weights >= 0) & (result.weights <= 1)) and result.weights.max() == 1.0
+
+
+def test_gaussian_ensemble_is_the_mixture_of_its_members():
+    from harness.learners.bcnd import GaussianEnsemblePolicy
+    from harness.learners.policies import GaussianPolicy
+
+    obs_space = gym.spaces.Box(-np.inf, np.inf, (2,))
+    act_space = gym.spaces.Box(-5.0, 5.0, (1,))
+    identity = Standardization(np.zeros(2), np.ones(2))
+    # One linear layer each: member m's mean is x[0] + 2 m, its std exp(m - 3).
+    members = [
+        GaussianPolicy(
+            obs_space,
+            act_space,
+            identity,
+            [(np.array([[1.0, 0.0]]), np.array([2.0 * m]))],
+            np.array([m - 3.0]),
+            0,
+        )
+        for m in range(3)
+    ]
+    mixture = GaussianEnsemblePolicy(act_space, members, seed=0)
+    obs = np.tile([[0.5, 0.0]], (3000, 1))
+    np.testing.assert_allclose(mixture.predict(obs[:2], deterministic=True)[0], [[2.5], [2.5]])
+    draws = mixture.predict(obs)[0][:, 0]
+    # Each draw lies near one member's mean (its std is at most e^-1); all three appear.
+    nearest = np.abs(draws[:, None] - np.array([0.5, 2.5, 4.5])).argmin(axis=1)
+    assert set(np.bincount(nearest, minlength=3) > 800) == {True}
+    again = GaussianEnsemblePolicy(act_space, members, seed=0).predict(obs)[0][:, 0]
+    np.testing.assert_array_equal(draws, again)

@@ -138,7 +138,7 @@ def _pendulum_demos() -> list[Trajectory]:
     return rollouts(plugins.get_env("pendulum"), Proportional(), 2, seed=0)
 
 
-@pytest.mark.parametrize(("learner", "name"), [(RPIL, "R-PIL"), (ILEED, "ILEED"), (BCND, "BCND")])
+@pytest.mark.parametrize(("learner", "name"), [(RPIL, "R-PIL"), (ILEED, "ILEED")])
 def test_discrete_only_peers_name_themselves_and_the_box(learner, name) -> None:
     message = (
         f"{name} needs a Discrete action space starting at 0 (a softmax policy); "
@@ -146,6 +146,15 @@ def test_discrete_only_peers_name_themselves_and_the_box(learner, name) -> None:
     )
     with pytest.raises(ValueError, match=re.escape(message)):
         learner().fit(_linear_demos(1, 5), _box_task(), seed=0)
+
+
+def test_bcnd_fits_a_gaussian_mixture_on_box_actions() -> None:
+    result = BCND({"n_policies": 2, "n_rounds": 2, "n_batches": 20}).fit(
+        _linear_demos(2, 5), _box_task(), seed=0
+    )
+    actions = result.policy.predict(np.zeros((4, 3)), deterministic=True)[0]
+    assert actions.shape == (4, 1) and np.all(np.abs(actions) <= 2.0)
+    assert result.weights.shape == (2,) and result.weights.max() == 1.0
 
 
 def test_box_transitions_are_float_rows_and_out_of_bounds_actions_are_named() -> None:
