@@ -106,9 +106,30 @@ def test_box_options_are_checked() -> None:
         RMENT({"bounds": "truncate"})
     with pytest.raises(OptionError, match=re.escape("option 'floor' must lie in (0, 1), got 0.0")):
         RMENT({"floor": 0.0})
-    with pytest.raises(ValueError, match=re.escape("feature_choice='auto' is not available")):
-        RMENT({"feature_choice": "auto"}).fit(_demos(3, 0, seed=0), _task(), seed=0)
     with pytest.raises(ValueError, match=re.escape("outside the action box")):
         bad = _demos(2, 0, seed=0)
         bad[0] = Trajectory(obs=bad[0].obs, acts=bad[0].acts * 10, infos=None, terminal=False)
         RMENT({"M": 1}).fit(bad, _task(), seed=0)
+
+
+@pytest.mark.parametrize("m", ["auto", 7, "crossfit"])
+def test_feature_choice_auto_picks_the_linear_map_for_a_linear_expert(m) -> None:
+    import dataclasses
+
+    from harness.features import RBFFeatures
+
+    # A coarse 2 x 2 RBF grid cannot express the linear mean; trust is still
+    # decided with it (the task's map), the policy's map by held-out likelihood.
+    task = dataclasses.replace(_task(), features=RBFFeatures(per_dim=2))
+    options = {"M": "auto", "trust": "crossfit"} if m == "crossfit" else {"M": m}
+    demos = _demos(7, 3, seed=0)
+    result = RMENT({**options, "feature_choice": "auto"}).fit(demos, task, seed=0)
+    diagnostics = result.diagnostics
+    assert diagnostics["trust_features"] == "task" and diagnostics["features"] == "linear"
+    assert diagnostics["feature_scores"]["linear"] > diagnostics["feature_scores"]["task"]
+    np.testing.assert_allclose(result.weights, [1 / 7] * 7 + [0.0] * 3, atol=1e-12)
+    probe = np.random.default_rng(5).uniform(-0.9, 0.9, size=(200, 2)).astype(np.float32)
+    greedy, _ = result.policy.predict(probe, deterministic=True)
+    np.testing.assert_allclose(greedy, np.c_[probe, np.ones(200)] @ TRUE_W, atol=0.02)
+    forced = RMENT({**options, "feature_choice": "task"}).fit(demos, task, seed=0)
+    assert forced.diagnostics["features"] == "task"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import re
 
 import gymnasium as gym
@@ -189,9 +190,12 @@ def test_feature_choice_picks_the_map_that_predicts_held_out_demonstrations(make
             cells = np.clip(((observations[:, 0] + 2) * 1).astype(int), 0, 3)
             return super().transform(cells)
 
+    from rment_plugin.data import stack_demos
+
     maps = {"linear": LinearFeatures(), "task": Bins(4)}
+    stack = functools.partial(stack_demos, demos, n_actions=2)
     name, fitted, scores = choose_features(
-        demos, np.ones(6, dtype=bool), maps, 2, 1e-3, "total", seed=0
+        demos, np.ones(6, dtype=bool), maps, stack, 1e-3, "total", seed=0
     )
     assert name == "linear" and scores["linear"] > scores["task"]
     assert fitted.n_features == 3

@@ -15,7 +15,7 @@ seen, and it penalizes a map that memorizes.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import gymnasium as gym
@@ -24,7 +24,8 @@ import numpy as np
 from harness.features import FeatureMap, LinearFeatures
 from harness.task import Task
 from rment_plugin.crossfit import FitSettings, heldout_log_likelihood
-from rment_plugin.data import stack_demos, stack_observations
+from rment_plugin.data import StackedDemos, stack_observations
+from rment_plugin.model import MAX_ENT, PolicyModel
 
 if TYPE_CHECKING:
     from imitation.data.types import Trajectory
@@ -73,11 +74,12 @@ def choose_features(
     demos: Sequence[Trajectory],
     trusted: np.ndarray,
     options: dict[str, FeatureMap],
-    n_actions: int,
+    stack: Callable[[FeatureMap], StackedDemos],
     l2: float,
     length: str,
     *,
     seed: int,
+    model: PolicyModel = MAX_ENT,
 ) -> tuple[str, FeatureMap, dict[str, float]]:
     """Return the best candidate's name, the map fitted to the trusted states, and every score.
 
@@ -85,10 +87,12 @@ def choose_features(
         demos: All demonstrations.
         trusted: Boolean mask of the demonstrations the map is judged on.
         options: Candidate maps by name (:func:`candidates`), unfitted.
-        n_actions: Number of discrete actions.
+        stack: Stacks all demonstrations under a fitted map, as ``model`` reads them.
         l2: L2 penalty of the fits.
         length: The length rule of the fits.
         seed: Seed of the folds.
+        model: The policy model compared (the discrete log-linear one, or the
+            Gaussian one of ``Box`` actions).
 
     """
     observations = stack_observations([demos[i] for i in np.flatnonzero(trusted)])
@@ -97,12 +101,15 @@ def choose_features(
         name, feature_map = next(iter(fitted.items()))
         return name, feature_map, {}
     settings = FitSettings(
-        l2=l2, length=length, folds=CHOICE_FOLDS, tol=CHOICE_TOL, max_iter=CHOICE_MAX_ITER
+        l2=l2,
+        length=length,
+        folds=CHOICE_FOLDS,
+        tol=CHOICE_TOL,
+        max_iter=CHOICE_MAX_ITER,
+        model=model,
     )
     scores = {
-        name: heldout_log_likelihood(
-            stack_demos(demos, feature_map, n_actions), trusted, settings, seed=seed
-        )
+        name: heldout_log_likelihood(stack(feature_map), trusted, settings, seed=seed)
         for name, feature_map in fitted.items()
     }
     best = max(scores, key=lambda name: scores[name])

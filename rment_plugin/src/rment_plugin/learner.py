@@ -42,13 +42,14 @@ max-ent policy of :mod:`rment_plugin.gaussian`: the same search with a
 closed-form inner fit, a covariance floor (``floor``), the bounds rule
 ``bounds`` (``"clip"``, the default, or ``"squash"``) and, for
 ``M = "auto"``, the in-sample rule with the uniform density over the action
-box as chance. The cross-fitted rule and ``feature_choice = "auto"`` are
-written for the discrete model and refuse ``Box`` actions for now.
+box as chance. The cross-fitted rule and ``feature_choice = "auto"`` (the
+held-out Gaussian likelihood of the trusted demonstrations) work on it too.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -335,16 +336,22 @@ class RMENT(Learner):
         model = GaussianModel(
             space.low.ravel(), space.high.ravel(), bounds=options.bounds, floor=options.floor
         )
-        feature_map = _box_features(task, options)
+        if options.features is not None:
+            maps = {"given": options.features}
+        elif options.feature_choice == "task" and task.features is None:
+            # A Box task without a default map: the Gaussian policy is linear in the state.
+            maps = {"linear": LinearFeatures()}
+        else:
+            maps = candidates(task, options.feature_choice)
         mass = options.trusted_mass(len(demos))
         with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
             if mass is None and options.trust == "crossfit":
                 weights, policy_map, policy_weights, diagnostics = self._crossfit_box(
-                    demos, feature_map, model, seed=seed
+                    demos, maps, model, seed=seed
                 )
             else:
                 weights, policy_map, diagnostics = self._box_problem(
-                    demos, feature_map, model, mass, seed=seed
+                    demos, maps, model, mass, seed=seed
                 )
                 policy_weights = weights
             policy_data = stack_box_demos(demos, policy_map, model.low, model.high)
@@ -368,7 +375,7 @@ class RMENT(Learner):
     def _box_problem(
         self,
         demos: Sequence[Trajectory],
-        feature_map: FeatureMap,
+        maps: dict[str, FeatureMap],
         model: GaussianModel,
         mass: float | None,
         *,
@@ -376,17 +383,22 @@ class RMENT(Learner):
     ) -> tuple[np.ndarray, FeatureMap, dict]:
         """The paper's problem (or the in-sample rule) with the Gaussian model.
 
-        As in :meth:`_paper_problem`, the state map is refitted to the trusted
-        demonstrations' states and the weights chosen again until the trusted
-        set repeats (at most ``MAX_SOLVES`` times).
+        As in :meth:`_paper_problem`, the selection map is refitted to the
+        trusted demonstrations' states and the weights chosen again until the
+        trusted set repeats (at most ``MAX_SOLVES`` times). The weights are
+        chosen with the trust map (:func:`_trust_map_name`); the policy's map
+        is then chosen on the trusted demonstrations only, so corrupted ones
+        never sway it.
         """
         options: RMENTOptions = self.options
         settings = options.search_settings()
+        trust_name = _trust_map_name(maps)
         select_map = (
             options.select_features
             if options.select_features is not None
-            else feature_map.coarsened()
+            else maps[trust_name].coarsened()
         )
+        stack = functools.partial(stack_box_demos, demos, low=model.low, high=model.high)
         trusted = np.ones(len(demos), dtype=bool)
         fitted, solves = None, 0
         while solves < MAX_SOLVES:
@@ -394,7 +406,7 @@ class RMENT(Learner):
             if refitted is fitted:  # a map that does not depend on the data
                 break
             fitted = refitted
-            data = stack_box_demos(demos, fitted, model.low, model.high)
+            data = stack(fitted)
             if mass is None:
                 solution = solve_auto(data, settings, seed=seed, model=model)
             else:
@@ -404,9 +416,15 @@ class RMENT(Learner):
                 break
             trusted = solution.weights > 0
         weights = solution.weights / solution.mass
+        name, policy_map, choice_scores = choose_features(
+            demos, weights > 0, maps, stack, options.select_l2, "average", seed=seed, model=model
+        )
         diagnostics = {
             "M": solution.mass,
             "trust": "in-sample" if mass is None else "given",
+            "features": name,
+            "feature_scores": choice_scores,
+            "trust_features": trust_name,
             "scores": solution.scores.tolist(),
             "objective": solution.objective,
             "method": solution.method,
@@ -418,31 +436,40 @@ class RMENT(Learner):
             "solves": solves,
             "n_select_features": data.n_features,
         }
-        policy_map = feature_map.fit(stack_observations(_subset(demos, weights > 0)))
         return weights, policy_map, diagnostics
 
     def _crossfit_box(
         self,
         demos: Sequence[Trajectory],
-        feature_map: FeatureMap,
+        maps: dict[str, FeatureMap],
         model: GaussianModel,
         *,
         seed: int,
     ) -> tuple[np.ndarray, FeatureMap, np.ndarray, dict]:
-        """``M = "auto"`` by the cross-fitted rule (:mod:`rment_plugin.trust`), Gaussian model."""
+        """``M = "auto"`` by the cross-fitted rule (:mod:`rment_plugin.trust`), Gaussian model.
+
+        Trust is decided with the trust map (:func:`_trust_map_name`) and the
+        policy's map chosen on the trusted demonstrations.
+        """
         options: RMENTOptions = self.options
         settings = options.trust_settings(model)
-        trust_map = feature_map.fit(stack_observations(demos))
-        data = stack_box_demos(demos, trust_map, model.low, model.high)
+        stack = functools.partial(stack_box_demos, demos, low=model.low, high=model.high)
+        trust_name = _trust_map_name(maps)
+        data = stack(maps[trust_name].fit(stack_observations(demos)))
         trust = crossfit_trust(data, settings, seed=seed)
         trusted = trust.trusted
         m = float(trusted.sum())
-        policy_map = feature_map.fit(stack_observations(_subset(demos, trusted)))
-        policy_data = stack_box_demos(demos, policy_map, model.low, model.high)
+        name, policy_map, choice_scores = choose_features(
+            demos, trusted, maps, stack, options.select_l2, options.length, seed=seed, model=model
+        )
+        policy_data = stack(policy_map)
         per_step = trust.gains if options.length == "average" else trust.gains / data.lengths
         diagnostics = {
             "M": m,
             "trust": "crossfit",
+            "features": name,
+            "feature_scores": choice_scores,
+            "trust_features": trust_name,
             "scores": (per_step + model.chance(data)).tolist(),
             "gains": trust.gains.tolist(),
             "split_gain": trust.split_gain,
@@ -480,7 +507,13 @@ class RMENT(Learner):
         trusted = trust.trusted
         m = float(trusted.sum())
         name, policy_map, choice_scores = choose_features(
-            demos, trusted, maps, n_actions, options.select_l2, options.length, seed=seed
+            demos,
+            trusted,
+            maps,
+            functools.partial(stack_demos, demos, n_actions=n_actions),
+            options.select_l2,
+            options.length,
+            seed=seed,
         )
         policy_data = stack_demos(demos, policy_map, n_actions)
         per_step = trust.gains if options.length == "average" else trust.gains / data.lengths
@@ -527,7 +560,13 @@ class RMENT(Learner):
         fitted, solves = None, 0
         while solves < MAX_SOLVES:
             name, policy_map, choice_scores = choose_features(
-                demos, trusted, maps, n_actions, options.select_l2, "average", seed=seed
+                demos,
+                trusted,
+                maps,
+                functools.partial(stack_demos, demos, n_actions=n_actions),
+                options.select_l2,
+                "average",
+                seed=seed,
             )
             select_map = (
                 options.select_features
@@ -572,18 +611,15 @@ class RMENT(Learner):
         return solution.weights / m, policy_map, solution.weights / m, diagnostics
 
 
-def _box_features(task: Task, options: RMENTOptions) -> FeatureMap:
-    """The Gaussian policy's state map: the given one, the task's, or the linear map."""
-    if options.features is not None:
-        return options.features
-    if options.feature_choice == "auto":
-        raise ValueError(
-            "RM-ENT option feature_choice='auto' is not available for Box actions yet "
-            "(the held-out comparison fits discrete policies); use 'task' or 'linear'."
-        )
-    if options.feature_choice == "task" and task.features is not None:
-        return task.features
-    return LinearFeatures()
+def _trust_map_name(maps: dict[str, FeatureMap]) -> str:
+    """The candidate that decides trust with ``Box`` actions: the task's map when offered.
+
+    Measured on the development seeds (100, 101; Pendulum, 10 clean + 4
+    mirrored): chosen on all demonstrations, the linear map wins the held-out
+    comparison and then cannot tell the mirrored torques from the expert's
+    (AUROC 0.38-0.60), where the task's Fourier map drops all four.
+    """
+    return "task" if "task" in maps else next(iter(maps))
 
 
 def _subset(demos: Sequence[Trajectory], keep: np.ndarray) -> list[Trajectory]:
