@@ -1,13 +1,13 @@
 """The 10 + k table of the continuous suite (issue 15), from a results store.
 
 For each Box-action environment, corruption and k: the IQM normalized return
-of RM-ENT (M chosen from the data and M = 10) and BC over the seeds run, RM-ENT's
+of RM-ENT (M chosen from the data and M = 10), BC and BCND over the seeds run, RM-ENT's
 detection AUROC, and how many corrupted demonstrations got weight 0 and how many
 clean ones were kept, summed over the seeds. It reads the store only, so it
 works on a partial run.
 
 Usage:
-    harness run --suite continuous --learners rment,rment-m10,bc --store S
+    harness run --suite continuous --learners rment,rment-m10,bc,bcnd --store S
     python benchmarks/continuous_table.py --store S
 """
 
@@ -23,7 +23,7 @@ import numpy as np
 from harness.leaderboard.rows import read_store
 from harness.leaderboard.stats import iqm
 
-LABELS = ("rment", "rment-m10", "bc")
+LABELS = ("rment", "rment-m10", "bc", "bcnd")
 
 
 def table(rows: list[dict]) -> str:
@@ -34,9 +34,9 @@ def table(rows: list[dict]) -> str:
             key = (row["env"], row["corruption"], int(row["n_corrupted"]))
             cells[key][row["label"]].append(row)
     lines = [
-        "| env | corruption | k | N | rment | rment-m10 | bc | rment AUROC "
+        "| env | corruption | k | N | rment | rment-m10 | bc | bcnd | rment AUROC "
         "| rment: corrupted at 0 | rment: clean kept |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (env, corruption, k), by_label in sorted(cells.items()):
         scores = {
@@ -59,7 +59,7 @@ def table(rows: list[dict]) -> str:
         auroc = f"{iqm(np.array(aurocs)):.2f}" if aurocs else "—"
         lines.append(
             f"| {env} | {corruption} | {k} | {n} | {scores['rment']} | {scores['rment-m10']} "
-            f"| {scores['bc']} | {auroc} | {zero}/{bad} | {kept}/{clean} |"
+            f"| {scores['bc']} | {scores['bcnd']} | {auroc} | {zero}/{bad} | {kept}/{clean} |"
         )
     return "\n".join(lines)
 

@@ -82,12 +82,14 @@ def test_robust_is_fixed_horizon_with_controls_for_every_learner() -> None:
 
 def test_continuous_is_box_tasks_with_the_issues_cells() -> None:
     jobs = load_suite("continuous").jobs()
-    assert len(jobs) == 1170
+    assert len(jobs) == 1440
     assert {j.env for j in jobs} == {"pendulum", "mountaincar-continuous", "lunarlander-continuous"}
     assert {j.corruption for j in jobs if j.n_corrupted} == {
         "action-flip", "random-label", "step-noise",
     }  # fmt: skip
-    assert sorted({j.n_corrupted for j in jobs}) == [0, 2, 4, 6, 8]
+    assert sorted({j.n_corrupted for j in jobs}) == [0, 2, 4, 6, 8, 10]
     assert {j.label for j in jobs} == {"rment", "rment-m10", "bc", "bcnd", "fem", "gtal"}
+    rment = {dict(j.learner_options).get("feature_choice") for j in jobs if j.learner == "rment"}
+    assert rment == {"auto"}
     assert len({j.seed for j in jobs}) == 5
     assert len({j.key for j in jobs}) == len(jobs)
