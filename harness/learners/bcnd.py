@@ -163,9 +163,8 @@ def _gaussian_log_density(
     ``means`` is ``(K, B, d)``, ``log_std`` ``(K, d)``, ``actions`` ``(K, B, d)``
     or ``(B, d)``.
     """
-    z = (actions - means) * torch.exp(-log_std).unsqueeze(1)
-    per_dim = -0.5 * z**2 - log_std.unsqueeze(1) - 0.5 * math.log(2 * math.pi)
-    return per_dim.sum(dim=-1)
+    normal = torch.distributions.Normal(means, torch.exp(log_std).unsqueeze(1))
+    return normal.log_prob(actions).sum(dim=-1)
 
 
 class BCND(Learner):

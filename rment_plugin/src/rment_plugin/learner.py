@@ -290,10 +290,7 @@ class RMENT(Learner):
                 f"RM-ENT needs a discrete or a bounded Box action space; task '{task.env}' "
                 f"has {task.action_space}."
             )
-        if options.features is not None:
-            maps = {"given": options.features}
-        else:
-            maps = candidates(task, options.feature_choice)
+        maps = _candidate_maps(task, options)
         n_actions = int(task.action_space.n)
         mass = options.trusted_mass(len(demos))
         with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
@@ -336,13 +333,7 @@ class RMENT(Learner):
         model = GaussianModel(
             space.low.ravel(), space.high.ravel(), bounds=options.bounds, floor=options.floor
         )
-        if options.features is not None:
-            maps = {"given": options.features}
-        elif options.feature_choice == "task" and task.features is None:
-            # A Box task without a default map: the Gaussian policy is linear in the state.
-            maps = {"linear": LinearFeatures()}
-        else:
-            maps = candidates(task, options.feature_choice)
+        maps = _candidate_maps(task, options)
         mass = options.trusted_mass(len(demos))
         with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
             if mass is None and options.trust == "crossfit":
@@ -500,22 +491,16 @@ class RMENT(Learner):
         # observations are vectors: few parameters, so its held-out scores are
         # sharp, and cheap); the policy's map is then chosen on the trusted
         # demonstrations, where a corrupted majority cannot sway the choice.
+        stack = functools.partial(stack_demos, demos, n_actions=n_actions)
         trust_name, trust_map = next(iter(maps.items()))
-        trust_map = trust_map.fit(stack_observations(demos))
-        data = stack_demos(demos, trust_map, n_actions)
+        data = stack(trust_map.fit(stack_observations(demos)))
         trust = crossfit_trust(data, settings, seed=seed)
         trusted = trust.trusted
         m = float(trusted.sum())
         name, policy_map, choice_scores = choose_features(
-            demos,
-            trusted,
-            maps,
-            functools.partial(stack_demos, demos, n_actions=n_actions),
-            options.select_l2,
-            options.length,
-            seed=seed,
+            demos, trusted, maps, stack, options.select_l2, options.length, seed=seed
         )
-        policy_data = stack_demos(demos, policy_map, n_actions)
+        policy_data = stack(policy_map)
         per_step = trust.gains if options.length == "average" else trust.gains / data.lengths
         diagnostics = {
             "M": m,
@@ -557,16 +542,11 @@ class RMENT(Learner):
         # states), so they are refitted on the trusted demonstrations and the
         # weights chosen again until the trusted set repeats.
         trusted = np.ones(len(demos), dtype=bool)
+        stack = functools.partial(stack_demos, demos, n_actions=n_actions)
         fitted, solves = None, 0
         while solves < MAX_SOLVES:
             name, policy_map, choice_scores = choose_features(
-                demos,
-                trusted,
-                maps,
-                functools.partial(stack_demos, demos, n_actions=n_actions),
-                options.select_l2,
-                "average",
-                seed=seed,
+                demos, trusted, maps, stack, options.select_l2, "average", seed=seed
             )
             select_map = (
                 options.select_features
@@ -577,7 +557,7 @@ class RMENT(Learner):
             if refitted is fitted:  # a map that does not depend on the data
                 break
             fitted = refitted
-            data = stack_demos(demos, fitted, n_actions)
+            data = stack(fitted)
             if mass is None:
                 solution = solve_auto(data, settings, seed=seed)
             else:
@@ -609,6 +589,20 @@ class RMENT(Learner):
             "n_select_features": data.n_features,
         }
         return solution.weights / m, policy_map, solution.weights / m, diagnostics
+
+
+def _candidate_maps(task: Task, options: RMENTOptions) -> dict[str, FeatureMap]:
+    """The state maps RM-ENT may use, by name: the given one, else :func:`candidates`.
+
+    A ``Box`` task without a default map gets the linear map (the Gaussian
+    policy is then linear in the state); a discrete one is an error there.
+    """
+    if options.features is not None:
+        return {"given": options.features}
+    box = isinstance(task.action_space, gym.spaces.Box)
+    if box and options.feature_choice == "task" and task.features is None:
+        return {"linear": LinearFeatures()}
+    return candidates(task, options.feature_choice)
 
 
 def _trust_map_name(maps: dict[str, FeatureMap]) -> str:
