@@ -1,6 +1,9 @@
 """The RM-ENT paper's grid-world table (Appendix C), measured again (issues #4 and #7).
 
-Runs RM-ENT with the paper's M = 2 on its three demonstration sets, built as
+Runs RM-ENT with the paper's M = 2 and its one-hot cell features
+(``feature_choice = "task"``; RM-ENT's default adds a constant feature in the
+grid world, which predicts the cells no trusted demonstration visits) on its
+three demonstration sets, built as
 the table lists them: two correct paths; correct path 1 twice plus the
 adversarial path; correct path 2 twice plus three random walks (seed 0).
 Prints the weights (``w_d / M``) and the accuracy three ways (all 24
@@ -47,7 +50,8 @@ def measure(seed: int = 0) -> list[dict]:
     experiments = []
     for name, (kinds, n_random) in CASES.items():
         demos = [paths[k] for k in kinds] + [gridworld.random_walk(rng) for _ in range(n_random)]
-        result = plugins.make_learner("rment", {"M": 2}).fit(demos, task, seed=seed)
+        learner = plugins.make_learner("rment", {"M": 2, "feature_choice": "task"})
+        result = learner.fit(demos, task, seed=seed)
         visited = np.isin(CELLS, np.concatenate([paths[k].obs for k in kinds]))
         measured = gridworld_paper.accuracies(
             result.policy.action_probabilities(CELLS), gridworld.optimal_actions()[CELLS], visited

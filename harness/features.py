@@ -246,3 +246,41 @@ class LinearFeatures(FeatureMap):
     def n_features(self) -> int:
         """Observation dimensions (plus one for the bias)."""
         return len(_require_fitted(self._scale, "LinearFeatures").mean) + int(self.bias)
+
+
+@dataclass(frozen=True)
+class WithBias(FeatureMap):
+    """Another map's features with a constant feature appended.
+
+    Over one-hot cells a log-linear policy without a constant has no opinion
+    in a cell no demonstration visited (uniform there); with it, the
+    constant's weights are the policy shared by every cell, and the L2
+    penalty leaves the per-cell weights near zero where there is no data, so
+    an unvisited cell is predicted by what the demonstrations do elsewhere.
+
+    Attributes:
+        inner: The map whose features come first (unfitted or fitted).
+
+    """
+
+    inner: FeatureMap
+
+    def fit(self, observations: np.ndarray) -> WithBias:
+        """Fit the inner map (returns ``self`` when the inner map has nothing to fit)."""
+        fitted = self.inner.fit(observations)
+        return self if fitted is self.inner else WithBias(fitted)
+
+    def transform(self, observations: np.ndarray) -> np.ndarray:
+        """Return the inner features and a column of ones, shape ``(N, n_features)``."""
+        z = self.inner.transform(observations)
+        return np.concatenate([z, np.ones((len(z), 1))], axis=1)
+
+    @property
+    def n_features(self) -> int:
+        """The inner map's features plus one."""
+        return self.inner.n_features + 1
+
+    def coarsened(self) -> FeatureMap:
+        """The inner map's coarsened map, with the constant."""
+        coarse = self.inner.coarsened()
+        return self if coarse is self.inner else WithBias(coarse)

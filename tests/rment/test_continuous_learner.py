@@ -60,6 +60,8 @@ def test_mirrored_demonstrations_get_weight_zero_and_the_mean_is_learned(bounds,
     result = RMENT({**options, "bounds": bounds}).fit(demos, _task(), seed=0)
     np.testing.assert_allclose(result.weights, [1 / 7] * 7 + [0.0] * 3, atol=1e-12)
     assert result.diagnostics["M"] == 7 and result.diagnostics["bounds"] == bounds
+    if m == "auto":  # trust="auto", the default: the in-sample rule on Box actions
+        assert result.diagnostics["trust"] == "in-sample"
     policy = result.policy
     assert isinstance(policy, GaussianPolicy)
     probe = np.random.default_rng(5).uniform(-0.9, 0.9, size=(200, 2)).astype(np.float32)

@@ -17,7 +17,8 @@ from harness import plugins
 from harness.demos import generate
 from harness.evaluation import evaluate
 
-#: The cross-fitted rule and the data-chosen features (not yet the defaults).
+#: The defaults on discrete actions, spelled out: the cross-fitted rule and
+#: the data-chosen features.
 CROSSFIT = {"trust": "crossfit", "feature_choice": "auto"}
 
 #: Documented failure mode (issue 17): held-out likelihood prefers the linear

@@ -56,3 +56,30 @@ def test_linear_features_are_the_standardized_observation_and_a_bias() -> None:
     )
     assert linear.n_features == 3 and LinearFeatures(bias=False).fit(obs).n_features == 2
     assert LinearFeatures().coarsened() == LinearFeatures()
+
+
+def test_with_bias_appends_a_constant_and_keeps_a_data_free_map_unchanged() -> None:
+    from harness.features import OneHotFeatures, WithBias
+
+    cells = WithBias(OneHotFeatures(3))
+    assert cells.fit(np.array([0, 2])) is cells  # nothing to fit: the same map
+    np.testing.assert_array_equal(cells.transform(np.array([2, 0])), [[0, 0, 1, 1], [1, 0, 0, 1]])
+    assert cells.n_features == 4 and cells.coarsened() is cells
+    obs = np.array([[0.0], [1.0]])
+    rbf = WithBias(RBFFeatures(per_dim=3)).fit(obs)
+    np.testing.assert_array_equal(rbf.transform(obs)[:, :-1], RBFFeatures(per_dim=3).fit(obs)(obs))
+    assert rbf.n_features == rbf.inner.n_features + 1 and np.all(rbf.transform(obs)[:, -1] == 1)
+    assert WithBias(RBFFeatures()).coarsened() == WithBias(RBFFeatures(per_dim=7, width=1.5))
+
+
+def test_the_grid_world_offers_its_cells_with_a_constant_first() -> None:
+    from harness import plugins
+    from harness.features import OneHotFeatures, WithBias
+    from rment_plugin.choice import candidates
+
+    task = plugins.get_env("gridworld").task()
+    assert candidates(task, "auto") == {
+        "task+bias": WithBias(OneHotFeatures(25)),
+        "task": OneHotFeatures(25),
+    }
+    assert list(candidates(task, "task")) == ["task"]

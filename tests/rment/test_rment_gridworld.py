@@ -20,9 +20,11 @@ from harness.envs import gridworld
 accuracy = gridworld.greedy_accuracy
 
 
-def fit(demos, m="2"):
+def fit(demos, m="2", features="task"):
+    # The paper's features are one-hot cells (feature_choice="task").
     task = plugins.get_env("gridworld").task()
-    return plugins.make_learner("rment", {"M": m}).fit(demos, task, seed=0)
+    options = {"M": m, "feature_choice": features}
+    return plugins.make_learner("rment", options).fit(demos, task, seed=0)
 
 
 @pytest.mark.parametrize(
@@ -96,10 +98,10 @@ def test_the_learned_policy_walks_the_optimal_eight_steps(grid_paths) -> None:
     np.testing.assert_array_equal(evaluation.returns, [-8.0, -8.0, -8.0])
 
 
-def fit_auto(demos, trust):
+def fit_auto(demos, trust, features="task"):
     task = plugins.get_env("gridworld").task()
-    learner = plugins.make_learner("rment", {"M": "auto", "trust": trust})
-    return learner.fit(demos, task, seed=0)
+    options = {"M": "auto", "trust": trust, "feature_choice": features}
+    return plugins.make_learner("rment", options).fit(demos, task, seed=0)
 
 
 def test_cross_fitted_scores_drop_the_adversary_that_memorizing_keeps(grid_paths) -> None:
@@ -125,3 +127,20 @@ def test_cross_fitted_rule_keeps_one_of_two_paths_that_share_no_cell(grid_paths)
     demos = [grid_paths["correct_1"], grid_paths["correct_2"]]
     np.testing.assert_allclose(fit_auto(demos, "crossfit").weights, [1.0, 0.0])
     np.testing.assert_allclose(fit_auto(demos, "in-sample").weights, [0.5, 0.5])
+
+
+def test_a_constant_feature_predicts_the_cells_no_demonstration_visits(grid_paths) -> None:
+    # Default features in the grid world: one-hot cells and a constant
+    # (harness.features.WithBias), chosen by held-out likelihood. The
+    # constant's weights say "up or right" wherever the trusted paths go, so
+    # the greedy policy is optimal in all 24 cells (one-hot alone: 20, the
+    # paper's 83%), and two paths that share no cell now vouch for each
+    # other held out (one-hot alone keeps one of them).
+    demos = [grid_paths["correct_1"], grid_paths["correct_1"], grid_paths["adversarial"]]
+    result = fit(demos, features="auto")
+    assert result.diagnostics["features"] == "task+bias"
+    np.testing.assert_allclose(result.weights, [0.5, 0.5, 0.0], atol=1e-12)
+    assert accuracy(result.policy) == 1.0
+    disjoint = fit_auto([grid_paths["correct_1"], grid_paths["correct_2"]], "crossfit", "auto")
+    np.testing.assert_allclose(disjoint.weights, [0.5, 0.5])
+    assert min(disjoint.diagnostics["gains"]) > 1.0

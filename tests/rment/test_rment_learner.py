@@ -88,8 +88,16 @@ def test_weights_are_w_over_m_and_diagnostics_explain_them(grid_task, grid_demos
     assert scores.shape == (5,) and scores[:2].min() > scores[2:].max()
     assert d["uniform_score"] == pytest.approx(-np.log(4))
     assert d["n_transitions"] == sum(len(t.acts) for t in grid_demos)
-    assert d["n_features"] == 25 and d["unconverged"] == 0 and d["iterations"] > 0
+    # The default feature choice: the 25 one-hot cells and a constant.
+    assert d["features"] == "task+bias" and d["n_features"] == 26
+    assert d["unconverged"] == 0 and d["iterations"] > 0
     assert result.env_steps == 0 and result.fit_seconds > 0
+
+
+def test_the_default_trust_rule_on_discrete_actions_is_the_cross_fitted_one(
+    grid_task, grid_demos
+) -> None:
+    assert RMENT().fit(grid_demos, grid_task, seed=0).diagnostics["trust"] == "crossfit"
 
 
 def test_a_fraction_of_the_demonstrations_may_split_a_weight(grid_task, grid_demos) -> None:
@@ -149,7 +157,7 @@ def test_a_feature_map_can_be_given_in_code(grid_task, grid_demos) -> None:
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        ({"trust": "vote"}, "option 'trust' must be one of crossfit, in-sample; got 'vote'."),
+        ({"trust": "vote"}, "option 'trust' must be one of auto, crossfit, in-sample; got 'vote'."),
         ({"length": "max"}, "RM-ENT option 'length' must be one of average, total; got 'max'."),
         ({"folds": "1"}, "RM-ENT option 'folds' must be >= 2, got 1."),
     ],

@@ -6,7 +6,10 @@ model) imitates LunarLander's and CartPole's experts where 200 random
 Fourier features overfit ten demonstrations, while one-hot cells are the
 only sensible map of a grid's cell index. So the candidates are the linear
 map (for vector observations only: a categorical index has no linear
-meaning) and the task's default, and the one whose policy predicts held-out
+meaning; for a categorical one the task's map with a constant feature,
+:class:`harness.features.WithBias`, which predicts a cell no other
+demonstration visited by what they do elsewhere) and the task's default,
+and the one whose policy predicts held-out
 trusted demonstrations best (:func:`rment_plugin.crossfit.heldout`, whole
 demonstrations held out) is used. The held-out likelihood measures what
 imitation needs, predicting the expert's actions in states the fit has not
@@ -21,7 +24,7 @@ from typing import TYPE_CHECKING
 import gymnasium as gym
 import numpy as np
 
-from harness.features import FeatureMap, LinearFeatures
+from harness.features import FeatureMap, LinearFeatures, WithBias
 from harness.task import Task
 from rment_plugin.crossfit import FitSettings, heldout_log_likelihood
 from rment_plugin.data import StackedDemos, stack_observations
@@ -53,8 +56,12 @@ def candidates(task: Task, choice: str) -> dict[str, FeatureMap]:
         )
     found: dict[str, FeatureMap] = {}
     vector = not isinstance(task.observation_space, gym.spaces.Discrete)
+    # The generalizing candidate comes first: the cross-fitted rule decides
+    # trust with the first candidate.
     if choice in ("auto", "linear") and vector:
         found["linear"] = LinearFeatures()
+    if choice == "auto" and not vector and task.features is not None:
+        found["task+bias"] = WithBias(task.features)
     if choice in ("auto", "task") and task.features is not None:
         found["task"] = task.features
     if not found and task.features is None:

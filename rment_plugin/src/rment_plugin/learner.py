@@ -9,23 +9,23 @@ demonstrations are the ones the policy explains best:
     min_{λ, w}  −(1/M) Σ_d w_d c_d(λ)   s.t.  Σ_d w_d = M,  0 <= w_d <= 1,
 
 with ``c_d`` demonstration ``d``'s average log-likelihood. The features are
-``f(s, a) = phi(s) ⊗ e_a`` with a state feature map ``phi``: the task's
-default map (``feature_choice = "task"``, the default), the standardized
-observation with a bias (``"linear"``), or whichever of the two predicts
-held-out trusted demonstrations better (``"auto"``, :mod:`rment_plugin.choice`).
+``f(s, a) = phi(s) ⊗ e_a`` with a state feature map ``phi``: by default
+(``feature_choice = "auto"``, :mod:`rment_plugin.choice`) whichever candidate
+predicts held-out trusted demonstrations better, the task's default map or
+a generalizing one (the standardized observation with a bias for vector
+observations, the task's map with a constant feature for categorical ones);
+``"task"`` or ``"linear"`` force one.
 
-``M = "auto"`` (the default) decides trust with the in-sample rule of
-:mod:`rment_plugin.auto_m` (``trust = "in-sample"``, the default, as the
-committed leaderboards were made). ``trust = "crossfit"`` is the cross-fitted
-rule of :mod:`rment_plugin.trust`: a demonstration is trusted when a policy
-fitted to the *other* trusted demonstrations predicts it better than chance by
-``evidence`` nats in total, and when the trusted demonstrations hold two
-coherent groups the larger is kept; the final policy is then fitted to the
-trusted demonstrations with the small L2 ``l2``. Measured on evaluation seeds
-in ``benchmarks/results/rment-robust/`` (``trust=crossfit feature_choice=auto``):
-better on CartPole, LunarLander and the structured adversary of MountainCar
-and Acrobot, worse on grid-world detection and MountainCar's clean return, and
-slower than 10x BC on CartPole and LunarLander, so it is not the default yet.
+``M = "auto"`` (the default) decides trust, with discrete actions, by the
+cross-fitted rule of :mod:`rment_plugin.trust` (``trust = "crossfit"``): a
+demonstration is trusted when a policy fitted to the *other* trusted
+demonstrations predicts it better than chance by ``evidence`` nats in total,
+and when the trusted demonstrations hold two coherent groups the larger is
+kept; the final policy is then fitted to the trusted demonstrations with the
+small L2 ``l2``. ``trust = "in-sample"`` is the first implementation's rule
+(:mod:`rment_plugin.auto_m`), which a policy that memorizes a short random
+rollout's states passes (CartPole, the grid world). Measured, with the
+failure modes, in ``benchmarks/results/rment-robust/``.
 
 With ``M`` given, the paper's problem is solved (:mod:`rment_plugin.solver`:
 convex L-BFGS inner fits, exact top-M weight steps, restarts, an exchange
@@ -42,8 +42,9 @@ max-ent policy of :mod:`rment_plugin.gaussian`: the same search with a
 closed-form inner fit, a covariance floor (``floor``), the bounds rule
 ``bounds`` (``"clip"``, the default, or ``"squash"``) and, for
 ``M = "auto"``, the in-sample rule with the uniform density over the action
-box as chance. The cross-fitted rule and ``feature_choice = "auto"`` (the
-held-out Gaussian likelihood of the trusted demonstrations) work on it too.
+box as chance (``trust = "auto"`` picks it there; the cross-fitted rule runs
+on it too, and measured worse). ``feature_choice = "auto"`` compares the
+held-out Gaussian likelihood of the trusted demonstrations.
 """
 
 from __future__ import annotations
@@ -79,7 +80,7 @@ if TYPE_CHECKING:
 #: Most solves while the feature map is refitted to the trusted demonstrations.
 MAX_SOLVES = 3
 #: The values of the ``trust`` option.
-TRUST_RULES = ("crossfit", "in-sample")
+TRUST_RULES = ("auto", "crossfit", "in-sample")
 
 
 @dataclass(frozen=True)
@@ -102,8 +103,7 @@ class RMENTOptions:
             can fit a wrong demonstration in the states only it visits
             (on MountainCar, 5 of 6 flipped demonstrations beat chance with
             1e-5), while a smoother one has to agree with the majority there.
-        restarts: Most single-demonstration starts of the alternation, 10 as the
-            committed leaderboards were made (every
+        restarts: Most single-demonstration starts of the alternation (every
             demonstration is a start up to this many; a seeded sample beyond,
             so the fit time stays linear in the data). Each start is screened
             with cheap loose fits first, and the best end point is followed by
@@ -115,15 +115,18 @@ class RMENTOptions:
         max_rounds: Most alternation rounds per start.
         trust: How ``M = "auto"`` decides: ``"crossfit"`` (each
             demonstration judged by a policy it did not help fit, and the
-            largest coherent group kept; :mod:`rment_plugin.trust`) or
+            largest coherent group kept; :mod:`rment_plugin.trust`),
             ``"in-sample"`` (the first implementation's rule,
-            :mod:`rment_plugin.auto_m`; the default until the cross-fitted
-            rule is measured on every task and the leaderboards are rerun
-            with it). Ignored when ``M`` is given.
-        feature_choice: ``"task"`` (the default: the task's default map),
-            ``"auto"`` (the candidate map with the best held-out
-            likelihood on the trusted demonstrations, :mod:`rment_plugin.choice`)
-            or ``"linear"`` (the standardized observation with a bias).
+            :mod:`rment_plugin.auto_m`) or ``"auto"`` (the default: the one
+            measured better for the action space, ``"crossfit"`` for
+            discrete actions and ``"in-sample"`` for ``Box`` ones, where on
+            the development seeds 100-101 the cross-fitted rule dropped clean
+            Pendulum demonstrations, 4 of 20 at k = 4 flipped, normalized
+            0.72 against 0.97). Ignored when ``M`` is given.
+        feature_choice: ``"auto"`` (the candidate map with the best held-out
+            likelihood on the trusted demonstrations, :mod:`rment_plugin.choice`),
+            ``"task"`` (the task's default map) or ``"linear"`` (the
+            standardized observation with a bias).
         length: How a demonstration's length enters ``M = "auto"`` with
             ``trust = "crossfit"``: ``"total"`` (every transition weighs the
             same, and trust needs ``evidence`` nats in total) or ``"average"``
@@ -155,13 +158,13 @@ class RMENTOptions:
     M: int | float | str = "auto"
     l2: float = 1e-5
     select_l2: float = 1e-3
-    restarts: int = 10
+    restarts: int = 20
     exact_limit: int = 512
     tol: float = 1e-8
     max_iter: int = 1000
     max_rounds: int = 50
-    trust: str = "in-sample"
-    feature_choice: str = "task"
+    trust: str = "auto"
+    feature_choice: str = "auto"
     length: str = "total"
     folds: int = 5
     evidence: float = 0.0
@@ -294,7 +297,7 @@ class RMENT(Learner):
         n_actions = int(task.action_space.n)
         mass = options.trusted_mass(len(demos))
         with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
-            if mass is None and options.trust == "crossfit":
+            if mass is None and options.trust in ("auto", "crossfit"):
                 fitted = self._crossfit(demos, maps, n_actions, seed=seed)
             else:
                 fitted = self._paper_problem(demos, maps, n_actions, mass, seed=seed)
