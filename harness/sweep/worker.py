@@ -10,9 +10,13 @@ raises, an option that does not convert, a budget overrun) becomes a row with
 
 from __future__ import annotations
 
+import copy
 import importlib
+import json
 import time
 import traceback
+from collections import OrderedDict
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -34,6 +38,30 @@ HEAVY_MODULES = (
     "harness.plugins",
     "harness.trial",
 )
+
+
+#: Datasets a worker keeps from its last jobs. Jobs come cell by cell (every
+#: learner of a cell in a row) and every level of a seed starts from the same
+#: clean demonstrations, so most jobs of a sweep find theirs here; a few
+#: datasets of 20 LunarLander episodes are a few MB.
+CACHED_DATASETS = 8
+_datasets: OrderedDict[tuple, Demonstrations] = OrderedDict()
+
+
+def _cached(key: tuple, make: Callable[[], Demonstrations]) -> Demonstrations:
+    """Return a private copy of the dataset made by ``make``, made once per ``key``.
+
+    Datasets are deterministic in their key, so a cached one is the one the
+    job would make; the copy keeps a learner that writes into its arrays from
+    changing the next job's data.
+    """
+    if key in _datasets:
+        _datasets.move_to_end(key)
+    else:
+        _datasets[key] = make()
+        if len(_datasets) > CACHED_DATASETS:
+            _datasets.popitem(last=False)
+    return copy.deepcopy(_datasets[key])
 
 
 def warm_up() -> None:
@@ -76,15 +104,23 @@ def _execute(job: Job, timings: dict[str, float]) -> dict[str, Any]:
 
     clock = time.perf_counter()
     spec = plugins.get_env(job.env)
+    clean_key = (job.env, job.n_clean, job.seed)
     if job.n_clean:
-        demos = generate(spec, job.n_clean, seed=job.seed)
+        demos = _cached(clean_key, lambda: generate(spec, job.n_clean, seed=job.seed))
     else:
         # A control job: the corruption's rollouts will be all its demonstrations.
         demos = _no_demonstrations(spec, job.seed)
     clock = _timed(timings, "demos", clock)
     if job.n_corrupted:
         corruption = plugins.make_corruption(job.corruption, dict(job.corruption_options))
-        demos = corruption.apply(demos, spec, job.n_corrupted, seed=job.seed)
+        key = (
+            *clean_key,
+            job.corruption,
+            json.dumps(dict(job.corruption_options), sort_keys=True, default=repr),
+            job.n_corrupted,
+        )
+        clean = demos
+        demos = _cached(key, lambda: corruption.apply(clean, spec, job.n_corrupted, seed=job.seed))
         clock = _timed(timings, "corruption", clock)
     learner = plugins.make_learner(job.learner, dict(job.learner_options))
     trial = run_trial(

@@ -65,6 +65,41 @@ def test_the_same_job_gives_the_same_numbers():
     }
 
 
+def test_a_worker_makes_a_dataset_once_and_hands_each_job_its_own_copy(monkeypatch):
+    import harness.demos
+    from harness.sweep import worker
+
+    monkeypatch.setattr(worker, "_datasets", worker.OrderedDict())
+    real_generate, calls = harness.demos.generate, []
+
+    def counting_generate(spec, n, *, seed):
+        calls.append((spec.name, n, seed))
+        return real_generate(spec, n, seed=seed)
+
+    monkeypatch.setattr(harness.demos, "generate", counting_generate)
+
+    def numbers(row):
+        return {k: v for k, v in row.items() if k not in TIMING_COLUMNS}
+
+    first = run_job(fake_job(seed=5))
+    clean_key = ("gridworld", 3, 5)
+    assert calls == [clean_key] and len(worker._datasets) == 2  # clean, and flipped
+    # A learner writing into its data cannot reach the next job's copy.
+    handed = worker._cached(clean_key, lambda: None)
+    handed.trajectories[0].acts[:] = 3
+    kept = worker._datasets[clean_key].trajectories[0].acts
+    assert not np.array_equal(handed.trajectories[0].acts, kept)
+    second = run_job(fake_job(seed=5))
+    assert run_job(fake_job(n_corrupted=1, seed=5))["status"] == "ok"  # same clean data
+    assert calls == [clean_key] and numbers(second) == numbers(first)
+    worker._datasets.clear()
+    assert numbers(run_job(fake_job(seed=5))) == numbers(first) and len(calls) == 2
+    # Only the newest datasets are kept.
+    for seed in range(10, 10 + worker.CACHED_DATASETS):
+        run_job(fake_job(n_corrupted=0, seed=seed))
+    assert len(worker._datasets) == worker.CACHED_DATASETS and clean_key not in worker._datasets
+
+
 def test_a_clean_job_skips_the_corruption():
     row = run_job(fake_job(n_corrupted=0))
     assert row["status"] == "ok" and row["corruption"] == "none"
