@@ -92,7 +92,7 @@ class RMENTOptions:
             fraction of the demonstrations (a float in ``(0, 1]``; ``M``
             need not come out whole, the marginal demonstration then gets a
             fractional weight), or ``"auto"`` to choose it from the data
-            (:mod:`rment_plugin.auto_m`).
+            (by the rule ``trust`` names).
         l2: L2 penalty ``(l2 / 2) ||λ||²`` of the final policy, fitted to the
             chosen weights; keeps the parameters finite when a demonstration
             is perfectly separable. Larger values fit faster but blur the
