@@ -3,7 +3,9 @@
 A recipe too long for one sitting (an off-policy one, or ARS's 7,000,000
 Hopper steps) trains in chunks; after each one the folder ``DIR`` holds
 
-* ``<env>.zip``: the agent, as ``model.save`` wrote it;
+* ``<env>.zip``: the agent, as ``model.save`` wrote it (stable-baselines3's
+  ``load`` unpickles parts of it, so a run resumes only from a folder its
+  user wrote, never one received from someone else);
 * ``<env>.buffer.npz``: off-policy agents only, the filled part of the replay
   buffer as plain arrays (``numpy.load`` with ``allow_pickle=False``: data,
   never code);

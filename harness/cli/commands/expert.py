@@ -45,7 +45,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--checkpoint",
         type=Path,
         default=None,
-        help="folder of a resumable run (off-policy and ARS recipes): resume from it, save to it",
+        help=(
+            "folder of a resumable run (off-policy and ARS recipes): resume from it, save to it; "
+            "its agent is loaded by stable-baselines3, which unpickles, so only resume a folder "
+            "you wrote"
+        ),
     )
     train.add_argument(
         "--checkpoint-every",

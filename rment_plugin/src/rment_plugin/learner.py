@@ -213,6 +213,12 @@ class RMENTOptions:
         if not 0.0 < self.floor < 1.0:
             raise OptionError(f"RM-ENT option 'floor' must lie in (0, 1), got {self.floor}.")
 
+    def trust_rule(self, box: bool) -> str:
+        """The rule of ``M = "auto"``: ``trust``, with ``"auto"`` resolved for the action space."""
+        if self.trust != "auto":
+            return self.trust
+        return "in-sample" if box else "crossfit"
+
     def search_settings(self) -> SearchSettings:
         """The weight search's settings: the selection fit's ``select_l2`` and the limits."""
         return SearchSettings(
@@ -297,7 +303,7 @@ class RMENT(Learner):
         n_actions = int(task.action_space.n)
         mass = options.trusted_mass(len(demos))
         with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
-            if mass is None and options.trust in ("auto", "crossfit"):
+            if mass is None and options.trust_rule(box=False) == "crossfit":
                 fitted = self._crossfit(demos, maps, n_actions, seed=seed)
             else:
                 fitted = self._paper_problem(demos, maps, n_actions, mass, seed=seed)
@@ -339,7 +345,7 @@ class RMENT(Learner):
         maps = _candidate_maps(task, options)
         mass = options.trusted_mass(len(demos))
         with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
-            if mass is None and options.trust == "crossfit":
+            if mass is None and options.trust_rule(box=True) == "crossfit":
                 weights, policy_map, policy_weights, diagnostics = self._crossfit_box(
                     demos, maps, model, seed=seed
                 )
