@@ -7,7 +7,7 @@ import pytest
 
 from rment_plugin.crossfit import FitSettings, fold_of, heldout
 from rment_plugin.data import StackedDemos
-from rment_plugin.trust import TrustSettings, crossfit_trust
+from rment_plugin.trust import TrustSettings, crossfit_trust, worst_explained
 
 
 def _demos(groups: list[tuple[np.ndarray, np.ndarray, int, int]], seed: int) -> StackedDemos:
@@ -102,6 +102,77 @@ def test_a_coherent_minority_is_split_off_and_dropped() -> None:
     split = crossfit_trust(data, TrustSettings(split=True), seed=0)
     assert split.trusted.tolist() == [True] * 6 + [False] * 3
     assert split.split_dropped == 3 and split.split_gain > TrustSettings().split_evidence
+
+
+def test_a_wrong_pair_the_held_out_test_keeps_is_split_off_by_contradiction() -> None:
+    # Two permuted-expert demonstrations far from the expert's states: they
+    # vouch for each other held out, and the two-group model explains them no
+    # better held out than the pooled policy does, so the first split test
+    # keeps them; the expert group's policy predicts them far below chance.
+    adversary = EXPERT[:, ::-1]
+    data = _demos([(EXPERT, np.zeros(2), 6, 40), (adversary, np.array([3.5, 3.5]), 2, 40)], 0)
+    heldout_test = crossfit_trust(data, TrustSettings(split_test="heldout"), seed=0)
+    assert heldout_test.trusted.all() and heldout_test.split_dropped == 0
+    for test in ("contradiction", "either"):
+        split = crossfit_trust(data, TrustSettings(split_test=test), seed=0)
+        assert split.trusted.tolist() == [True] * 6 + [False] * 2
+        assert split.split_dropped == 2
+
+
+def test_the_contradiction_is_the_kept_groups_policy_against_chance() -> None:
+    from scipy.optimize import minimize
+
+    adversary = EXPERT[:, ::-1]
+    data = _demos([(EXPERT, np.zeros(2), 6, 40), (adversary, np.array([3.5, 3.5]), 2, 40)], 0)
+    result = crossfit_trust(data, TrustSettings(split_test="contradiction"), seed=0)
+    kept = data.demo < 6
+
+    def log_probs(theta, x):
+        z = x @ theta.reshape(3, 3)
+        return z - np.log(np.exp(z).sum(axis=1, keepdims=True))
+
+    x, a = data.features[kept], data.actions[kept]
+
+    def loss(theta):
+        # Every kept transition weighs the same (length rule "total"), L2 1e-3 / 2.
+        return -log_probs(theta, x)[np.arange(len(a)), a].mean() + 5e-4 * theta @ theta
+
+    theta = minimize(loss, np.zeros(9), method="BFGS", options={"gtol": 1e-9}).x
+    held = ~kept
+    log_likelihood = log_probs(theta, data.features[held])[np.arange(held.sum()), data.actions[held]]
+    # Far from the expert states small differences of the fitted weights are
+    # magnified, so the match is relative (the solver stops at tol 1e-6).
+    assert result.split_gain == pytest.approx(np.log(1 / 3) - log_likelihood.mean(), rel=2e-3)
+
+
+def test_the_em_starts_are_the_members_worst_explained_by_the_pooled_policy() -> None:
+    from scipy.optimize import minimize
+
+    adversary = EXPERT[:, ::-1]
+    data = _demos([(EXPERT, np.zeros(2), 5, 30), (adversary, np.array([1.0, 1.0]), 2, 30)], 4)
+    members = np.array([True] * 6 + [False])  # the last one is not a member
+    order = worst_explained(data, members, FitSettings())
+
+    def log_probs(theta, x):
+        z = x @ theta.reshape(3, 3)
+        return z - np.log(np.exp(z).sum(axis=1, keepdims=True))
+
+    rows = members[data.demo]
+    x, a = data.features[rows], data.actions[rows]
+
+    def loss(theta):
+        return -log_probs(theta, x)[np.arange(len(a)), a].mean() + 5e-4 * theta @ theta
+
+    theta = minimize(loss, np.zeros(9), method="BFGS", options={"gtol": 1e-9}).x
+    steps = log_probs(theta, data.features)[np.arange(len(data.actions)), data.actions]
+    per_step = [steps[data.demo == d].mean() for d in range(6)]
+    assert order.tolist() == np.argsort(per_step).tolist()
+    assert order[0] == 5  # the adversary among the members is explained worst
+
+
+def test_an_unknown_split_test_is_rejected() -> None:
+    with pytest.raises(ValueError, match="split_test must be one of"):
+        TrustSettings(split_test="bic")
 
 
 def test_clean_demonstrations_are_not_split() -> None:

@@ -72,7 +72,7 @@ from rment_plugin.gaussian import BOUND_RULES, DEFAULT_FLOOR, GaussianModel
 from rment_plugin.likelihood import WeightedMaxEnt
 from rment_plugin.policy import GaussianPolicy, LogLinearPolicy
 from rment_plugin.solver import BLAS_THREADS, SearchSettings, solve_top_m
-from rment_plugin.trust import TrustSettings, crossfit_trust
+from rment_plugin.trust import SPLIT_TESTS, TrustSettings, crossfit_trust
 
 if TYPE_CHECKING:
     from imitation.data.types import Trajectory
@@ -136,8 +136,13 @@ class RMENTOptions:
             to be trusted (``trust = "crossfit"``, ``length = "total"``).
         split: Look for a second coherent group among the trusted
             demonstrations and keep the larger (``trust = "crossfit"``).
-        split_evidence: Held-out nats per step, on the smaller group, by which
-            two groups must explain the data better than one for a split.
+        split_test: How a split is accepted: ``"contradiction"`` (the larger
+            group's policy predicts the smaller group worse than chance),
+            ``"heldout"`` (two groups explain the data better held out than
+            one) or ``"either"``; :mod:`rment_plugin.trust`.
+        split_starts: Most starts of the two-group EM.
+        split_evidence: Nats per step, on the smaller group, of evidence a
+            split needs under ``split_test``.
         features: State feature map ``phi`` of the policy (unfitted); ``None``
             uses ``feature_choice``. Settable from Python, not from ``--opt``.
         select_features: Feature map of the fits that choose the weights when
@@ -169,7 +174,9 @@ class RMENTOptions:
     folds: int = 5
     evidence: float = 0.0
     split: bool = True
+    split_test: str = "either"
     split_evidence: float = 0.1
+    split_starts: int = 3
     features: FeatureMap | None = None
     select_features: FeatureMap | None = None
     bounds: str = "clip"
@@ -202,6 +209,7 @@ class RMENTOptions:
             ("feature_choice", CHOICES),
             ("length", LENGTH_RULES),
             ("bounds", BOUND_RULES),
+            ("split_test", SPLIT_TESTS),
         ):
             if getattr(self, name) not in allowed:
                 raise OptionError(
@@ -210,6 +218,10 @@ class RMENTOptions:
                 )
         if self.folds < 2:
             raise OptionError(f"RM-ENT option 'folds' must be >= 2, got {self.folds}.")
+        if self.split_starts < 1:
+            raise OptionError(
+                f"RM-ENT option 'split_starts' must be >= 1, got {self.split_starts}."
+            )
         if not 0.0 < self.floor < 1.0:
             raise OptionError(f"RM-ENT option 'floor' must lie in (0, 1), got {self.floor}.")
 
@@ -237,7 +249,9 @@ class RMENTOptions:
             fit=fit if model is None else dataclasses.replace(fit, model=model),
             evidence=self.evidence,
             split=self.split,
+            split_test=self.split_test,
             split_evidence=self.split_evidence,
+            split_starts=self.split_starts,
         )
 
     def trusted_mass(self, n_demos: int) -> float | None:

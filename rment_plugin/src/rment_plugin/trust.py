@@ -13,14 +13,26 @@ Two assumptions, both stated to the user:
 2. The expert's demonstrations are the largest *coherent group*: the trusted
    demonstrations may hold a second self-consistent policy (action-flipped
    labels, a permuted expert rolled out in the environment) that also beats
-   chance. Such a group is found as a two-component mixture of log-linear
-   policies over whole demonstrations (hard EM: each demonstration goes to
-   the policy that explains its actions better, each policy is refitted to
-   its members), and the split is accepted only when it explains the
-   demonstrations better *held out* than the pooled policy does, by more
-   than ``split_evidence`` nats per trusted demonstration. Then the larger
-   group (by number of demonstrations) is kept. A wrong group that is at
-   least half of the data cannot be told from the expert by likelihood.
+   chance, because its demonstrations vouch for each other held out. Such a
+   group is found as a two-component mixture of log-linear policies over
+   whole demonstrations (hard EM: each demonstration goes to the policy that
+   explains its actions better, each policy is refitted to its members).
+   Two tests, and a split is accepted when either finds more than
+   ``split_evidence`` nats per step of evidence on the smaller group
+   (``split_test = "either"``, the default): the larger group's policy
+   predicts the smaller group's actions *worse than chance* (the groups
+   contradict each other; the smaller group never entered that fit, so the
+   test is held out by construction), or the two-group model explains the
+   trusted demonstrations better held out than the pooled policy (and in
+   total). Then the larger group (by number of demonstrations) is kept.
+   The EM is started from the ``split_starts`` demonstrations the pooled
+   policy explains worst per step, in turn, until a split is accepted.
+   Measured on the development seeds, each test misses a case the other
+   finds: a few short wrong rollouts predict each other held out worse than
+   the pooled policy does (LunarLander's structured adversary), and a wrong
+   policy in states where the expert's policy is unsure is not predicted
+   below chance (MountainCar's). A wrong group that is at least
+   half of the data cannot be told from the expert by likelihood.
 
 The length rule (``length = "total"``, the default): every trusted
 transition weighs the same in the fits (a short demonstration counts for its
@@ -49,6 +61,9 @@ from rment_plugin.model import PolicyModel
 #: Most rounds of the trust iteration and of the two-group hard EM.
 MAX_ROUNDS = 20
 
+#: How a two-group split is accepted (module docstring).
+SPLIT_TESTS = ("either", "contradiction", "heldout")
+
 
 @dataclass(frozen=True)
 class TrustSettings:
@@ -59,16 +74,30 @@ class TrustSettings:
         evidence: Nats by which a demonstration's total held-out
             log-likelihood must beat chance (length rule ``"total"``).
         split: Whether to look for a second coherent group (assumption 2).
-        split_evidence: Held-out nats per step, on the smaller group's
-            transitions, by which the two-group model must beat the pooled
-            one to accept a split (and it must gain in total).
+        split_test: How a split is accepted, one of :data:`SPLIT_TESTS`.
+        split_starts: Most EM starts tried, the members the pooled policy
+            explains worst per step first, until a split is accepted.
+        split_evidence: Nats per step, on the smaller group's transitions,
+            of evidence a split needs: how far below chance the larger
+            group's policy predicts it (``"contradiction"``), or how much
+            better held out the two-group model explains it than the pooled
+            one (``"heldout"``, which must also gain in total); ``"either"``
+            takes the larger of the two.
 
     """
 
     fit: FitSettings = FitSettings()
     evidence: float = 0.0
     split: bool = True
+    split_test: str = "either"
     split_evidence: float = 0.1
+    split_starts: int = 3
+
+    def __post_init__(self) -> None:
+        if self.split_test not in SPLIT_TESTS:
+            raise ValueError(f"split_test must be one of {SPLIT_TESTS}, got {self.split_test!r}.")
+        if self.split_starts < 1:
+            raise ValueError(f"split_starts must be >= 1, got {self.split_starts}.")
 
 
 @dataclass(frozen=True)
@@ -80,8 +109,9 @@ class Trust:
         gains: Each demonstration's held-out log-likelihood minus chance's
             (total nats; per step with the ``"average"`` length rule), ``(D,)``.
         rounds: Rounds of the chance test.
-        split_gain: Held-out nats per step the two-group split gained over
-            the pooled policy on the smaller group (``nan`` when no split was tried).
+        split_gain: The split's evidence in nats per step on the smaller
+            group (see ``TrustSettings.split_evidence``; ``nan`` when no split
+            was tried).
         split_dropped: Demonstrations dropped as the smaller coherent group.
         inner_fits: Policy fits over the whole rule.
         iterations: L-BFGS iterations over those fits.
@@ -143,14 +173,14 @@ def beats_chance(
     return trusted, gains, rounds, None
 
 
-def two_groups(
+def worst_explained(
     data: StackedDemos, members: np.ndarray, settings: FitSettings, tally: Tally | None = None
 ) -> np.ndarray:
-    """Split ``members`` into two coherent groups by hard EM; returns the second group's mask.
+    """Return the members, worst explained per step by their pooled policy first.
 
-    The second group starts as the member the pooled policy explains worst
-    (per step), so a minority policy is seeded by one of its own
-    demonstrations.
+    They seed the second group of :func:`two_groups`: a minority policy is
+    best seeded by one of its own demonstrations, which the pooled policy
+    (fitted mostly to the majority) explains poorly.
     """
     pooled = fit_policy(data, members, settings, tally=tally)
     per_step = (
@@ -161,8 +191,25 @@ def two_groups(
         )
         / data.lengths
     )
+    order = np.argsort(np.where(members, per_step, np.inf), kind="stable")
+    return order[: int(members.sum())]
+
+
+def two_groups(
+    data: StackedDemos,
+    members: np.ndarray,
+    start: int,
+    settings: FitSettings,
+    tally: Tally | None = None,
+) -> np.ndarray:
+    """Split ``members`` into two coherent groups by hard EM; returns the second group's mask.
+
+    The second group starts as the member ``start``; each round every member
+    goes to the group whose policy explains its actions better, and both
+    policies are refitted, until the groups repeat.
+    """
     group_b = np.zeros(data.n_demos, dtype=bool)
-    group_b[int(np.argmin(np.where(members, per_step, np.inf)))] = True
+    group_b[start] = True
     for _ in range(MAX_ROUNDS):
         group_a = members & ~group_b
         if not group_a.any() or not group_b.any():
@@ -180,6 +227,82 @@ def two_groups(
     return group_b
 
 
+def _split(
+    data: StackedDemos,
+    trusted: np.ndarray,
+    start: int,
+    pooled: np.ndarray | None,
+    settings: TrustSettings,
+    seed: int,
+    tally: Tally | None,
+) -> tuple[float, np.ndarray]:
+    """Split the trusted demonstrations from ``start``: the split's evidence and the larger group.
+
+    The evidence is in nats per step on the smaller group (``-inf`` when the
+    EM leaves one group empty), by ``settings.split_test``.
+    """
+    group_b = two_groups(data, trusted, start, settings.fit, tally)
+    group_a = trusted & ~group_b
+    if not group_a.any() or not group_b.any():
+        return -np.inf, trusted
+    larger_a = (group_a.sum(), data.lengths[group_a].sum()) >= (
+        group_b.sum(),
+        data.lengths[group_b].sum(),
+    )
+    kept, smaller = (group_a, group_b) if larger_a else (group_b, group_a)
+    evidence = -np.inf
+    if settings.split_test in ("contradiction", "either"):
+        evidence = _contradiction(data, kept, smaller, settings.fit, tally)
+    if settings.split_test in ("heldout", "either"):
+        gain, in_total = _heldout_gain(
+            data, trusted, kept, smaller, pooled, settings.fit, seed, tally
+        )
+        if in_total:
+            evidence = max(evidence, gain)
+    return evidence, kept
+
+
+def _contradiction(
+    data: StackedDemos,
+    kept: np.ndarray,
+    smaller: np.ndarray,
+    settings: FitSettings,
+    tally: Tally | None,
+) -> float:
+    """Nats per step by which the kept group's policy predicts the smaller group below chance."""
+    fit = fit_policy(data, kept, settings, tally=tally)
+    rows = smaller[data.demo]
+    log_likelihood = settings.model.transition_log_likelihoods(data, fit.params)[rows].sum()
+    steps = data.lengths[smaller].sum()
+    return float((steps * settings.model.chance(data) - log_likelihood) / steps)
+
+
+def _heldout_gain(
+    data: StackedDemos,
+    trusted: np.ndarray,
+    kept: np.ndarray,
+    smaller: np.ndarray,
+    pooled: np.ndarray | None,
+    settings: FitSettings,
+    seed: int,
+    tally: Tally | None,
+) -> tuple[float, bool]:
+    """Held-out nats per step the split gains over the pooled policy on the smaller group.
+
+    The second value says whether the split also gains over all the trusted
+    demonstrations.
+    """
+    if pooled is None:
+        pooled = heldout(data, trusted, settings, seed=seed, tally=tally).totals
+    split = np.where(
+        kept,
+        heldout(data, kept, settings, seed=seed, tally=tally).totals,
+        heldout(data, smaller, settings, seed=seed, tally=tally).totals,
+    )
+    gain = split - pooled
+    return float(gain[smaller].sum() / data.lengths[smaller].sum()), bool(gain[trusted].sum() > 0)
+
+
 def crossfit_trust(data: StackedDemos, settings: TrustSettings, *, seed: int) -> Trust:
     """Apply the rule of this module to every demonstration.
 
@@ -195,28 +318,17 @@ def crossfit_trust(data: StackedDemos, settings: TrustSettings, *, seed: int) ->
     )
     split_gain, dropped = float("nan"), 0
     if settings.split and trusted.sum() >= 3:
-        group_b = two_groups(data, trusted, settings.fit, tally)
-        group_a = trusted & ~group_b
-        if group_a.any() and group_b.any():
-            if pooled is None:
-                pooled = heldout(data, trusted, settings.fit, seed=seed, tally=tally).totals
-            split = np.where(
-                group_a,
-                heldout(data, group_a, settings.fit, seed=seed, tally=tally).totals,
-                heldout(data, group_b, settings.fit, seed=seed, tally=tally).totals,
-            )
-            gain = split - pooled
-            larger_a = (group_a.sum(), data.lengths[group_a].sum()) >= (
-                group_b.sum(),
-                data.lengths[group_b].sum(),
-            )
-            kept, smaller = (group_a, group_b) if larger_a else (group_b, group_a)
-            split_gain = float(gain[smaller].sum() / data.lengths[smaller].sum())
-            if split_gain > settings.split_evidence and gain[trusted].sum() > 0:
-                dropped = int(smaller.sum())
+        starts = worst_explained(data, trusted, settings.fit, tally)[: settings.split_starts]
+        for start in starts:
+            evidence, kept = _split(data, trusted, int(start), pooled, settings, seed, tally)
+            if np.isfinite(evidence):
+                split_gain = evidence if np.isnan(split_gain) else max(split_gain, evidence)
+            if evidence > settings.split_evidence:
+                dropped = int(trusted.sum() - kept.sum())
                 # The kept group is tested against chance again with its own fits.
                 trusted, gains, more, _ = beats_chance(data, kept, settings, seed=seed, tally=tally)
                 rounds += more
+                break
     return Trust(
         trusted=trusted,
         gains=gains,
