@@ -159,19 +159,12 @@ RECIPES: Mapping[str, Recipe] = {
         n_envs=16,
         hyperparams=_LUNAR_LANDER_PPO,
     ),
-}
-
-#: Recipes whose expert is not committed yet (too long to train on the shared
-#: machine so far); a long one trains in chunks from a checkpoint folder
-#: (``harness expert train ENV --checkpoint DIR``, off-policy and ARS recipes). An entry
-#: moves to :data:`RECIPES`, and its bar to :data:`harness.envs.experts.BARS`,
-#: once its expert is trained and clears the bar.
-UNFINISHED: Mapping[str, Recipe] = {
     # The zoo's ARS settings (hyperparams/ars.yml, Hopper-v3; zoo score 3344):
-    # a linear policy on normalized observations, 7,000,000 steps at 350-550
-    # steps per second here beside a sweep, so it trains in chunks. SAC (zoo
-    # 2326) ran 11-15 steps per second on this machine (1,000,000 steps: about
-    # a day) and PPO's zoo score, 2410, is under the bar.
+    # a linear policy on normalized observations, 7,000,000 steps at 300-550
+    # steps per second here beside a sweep (6.3 hours, trained in chunks from a
+    # checkpoint folder): greedy 3167 +- 679 over 100 episodes. SAC (zoo 2326)
+    # ran 11-15 steps per second on this machine (1,000,000 steps: about a day)
+    # and PPO's zoo score, 2410, is under the bar.
     "hopper": Recipe(
         env="hopper",
         algo="ars",
@@ -189,6 +182,13 @@ UNFINISHED: Mapping[str, Recipe] = {
         policy="LinearPolicy",
     ),
 }
+
+#: Recipes whose expert is not committed yet (too long to train on the shared
+#: machine so far); a long one trains in chunks from a checkpoint folder
+#: (``harness expert train ENV --checkpoint DIR``, off-policy and ARS recipes). An entry
+#: moves to :data:`RECIPES`, and its bar to :data:`harness.envs.experts.BARS`,
+#: once its expert is trained and clears the bar.
+UNFINISHED: Mapping[str, Recipe] = {}
 
 
 def recipe_of(name: str) -> Recipe:

@@ -69,6 +69,7 @@ BARS: Mapping[str, float] = {
     "pendulum": -200.0,
     "mountaincar-continuous": 90.0,
     "lunarlander-continuous": 200.0,
+    "hopper": 2500.0,
 }
 
 #: Environments that load another environment's trained expert: the fixed-horizon

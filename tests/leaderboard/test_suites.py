@@ -82,8 +82,10 @@ def test_robust_is_fixed_horizon_with_controls_for_every_learner() -> None:
 
 def test_continuous_is_box_tasks_with_the_issues_cells() -> None:
     jobs = load_suite("continuous").jobs()
-    assert len(jobs) == 1440
-    assert {j.env for j in jobs} == {"pendulum", "mountaincar-continuous", "lunarlander-continuous"}
+    assert len(jobs) == 1920
+    assert {j.env for j in jobs} == {
+        "pendulum", "mountaincar-continuous", "lunarlander-continuous", "hopper",
+    }  # fmt: skip
     assert {j.corruption for j in jobs if j.n_corrupted} == {
         "action-flip", "random-label", "step-noise",
     }  # fmt: skip

@@ -139,7 +139,8 @@ def test_the_contradiction_is_the_kept_groups_policy_against_chance() -> None:
 
     theta = minimize(loss, np.zeros(9), method="BFGS", options={"gtol": 1e-9}).x
     held = ~kept
-    log_likelihood = log_probs(theta, data.features[held])[np.arange(held.sum()), data.actions[held]]
+    rows = np.arange(held.sum())
+    log_likelihood = log_probs(theta, data.features[held])[rows, data.actions[held]]
     # Far from the expert states small differences of the fitted weights are
     # magnified, so the match is relative (the solver stops at tol 1e-6).
     assert result.split_gain == pytest.approx(np.log(1 / 3) - log_likelihood.mean(), rel=2e-3)

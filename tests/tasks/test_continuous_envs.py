@@ -32,12 +32,16 @@ EXPECTED = {
 #: The committed Box-action experts.
 TRAINED = sorted(name for name in EXPECTED if name in RECIPES)
 
+#: Those whose policy samples its actions (ARS's linear policy has no noise).
+STOCHASTIC = [name for name in TRAINED if RECIPES[name].algo != "ars"]
+
 #: CI-fast check of the greedy expert: (episodes, least mean return). Looser than
 #: the 100-episode bars of `harness expert check` (BARS), which few episodes can miss.
 FAST_BOUNDS = {
     "pendulum": (5, -250.0),
     "mountaincar-continuous": (3, 80.0),
     "lunarlander-continuous": (5, 100.0),
+    "hopper": (3, 2000.0),
 }
 
 
@@ -131,7 +135,17 @@ def _reference_samples(name: str, obs: np.ndarray) -> np.ndarray:
         return np.clip(actions, model.action_space.low, model.action_space.high)
 
 
-@pytest.mark.parametrize("name", TRAINED)
+@pytest.mark.parametrize("name", [name for name in TRAINED if name not in STOCHASTIC])
+def test_a_noise_free_expert_samples_its_greedy_action(name) -> None:
+    spec = plugins.get_env(name)
+    obs = generate(spec, 1, seed=0).trajectories[0].obs[:50]
+    sampled = spec.load_expert(seed=3).predict(obs)[0]
+    greedy = spec.load_expert(seed=4).predict(obs, deterministic=True)[0]
+    np.testing.assert_array_equal(sampled, greedy)
+    assert np.ptp(sampled, axis=0).min() > 0  # the actions do depend on the state
+
+
+@pytest.mark.parametrize("name", STOCHASTIC)
 def test_sampled_actions_follow_the_agents_own_distribution(name) -> None:
     spec = plugins.get_env(name)
     expert = spec.load_expert(seed=3)
