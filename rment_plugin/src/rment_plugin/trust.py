@@ -109,9 +109,9 @@ class Trust:
         gains: Each demonstration's held-out log-likelihood minus chance's
             (total nats; per step with the ``"average"`` length rule), ``(D,)``.
         rounds: Rounds of the chance test.
-        split_gain: The split's evidence in nats per step on the smaller
-            group (see ``TrustSettings.split_evidence``; ``nan`` when no split
-            was tried).
+        split_gain: The largest split evidence over the EM starts tried, in
+            nats per step on the smaller group (see
+            ``TrustSettings.split_evidence``; ``nan`` when no split was tried).
         split_dropped: Demonstrations dropped as the smaller coherent group.
         inner_fits: Policy fits over the whole rule.
         iterations: L-BFGS iterations over those fits.
