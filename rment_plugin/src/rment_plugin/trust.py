@@ -56,6 +56,7 @@ import numpy as np
 
 from rment_plugin.crossfit import FitSettings, Tally, fit_policy, heldout
 from rment_plugin.data import StackedDemos
+from rment_plugin.likelihood import InnerFit
 from rment_plugin.model import PolicyModel
 
 #: Most rounds of the trust iteration and of the two-group hard EM.
@@ -231,7 +232,7 @@ def _split(
     data: StackedDemos,
     trusted: np.ndarray,
     start: int,
-    pooled: np.ndarray | None,
+    pooled: np.ndarray,
     settings: TrustSettings,
     seed: int,
     tally: Tally | None,
@@ -239,7 +240,8 @@ def _split(
     """Split the trusted demonstrations from ``start``: the split's evidence and the larger group.
 
     The evidence is in nats per step on the smaller group (``-inf`` when the
-    EM leaves one group empty), by ``settings.split_test``.
+    EM leaves one group empty), by ``settings.split_test``; ``pooled`` holds
+    the trusted demonstrations' held-out totals under one policy.
     """
     group_b = two_groups(data, trusted, start, settings.fit, tally)
     group_a = trusted & ~group_b
@@ -250,57 +252,33 @@ def _split(
         data.lengths[group_b].sum(),
     )
     kept, smaller = (group_a, group_b) if larger_a else (group_b, group_a)
-    evidence = -np.inf
-    if settings.split_test in ("contradiction", "either"):
-        evidence = _contradiction(data, kept, smaller, settings.fit, tally)
+    evidence, kept_fit = -np.inf, None
     if settings.split_test in ("heldout", "either"):
-        gain, in_total = _heldout_gain(
-            data, trusted, kept, smaller, pooled, settings.fit, seed, tally
+        kept_scores = heldout(data, kept, settings.fit, seed=seed, tally=tally)
+        kept_fit = kept_scores.full  # the contradiction test's fit, not fitted twice
+        split = np.where(
+            smaller,
+            heldout(data, smaller, settings.fit, seed=seed, tally=tally).totals,
+            kept_scores.totals,
         )
-        if in_total:
-            evidence = max(evidence, gain)
+        gain = split - pooled
+        if gain[trusted].sum() > 0:
+            evidence = float(gain[smaller].sum() / data.lengths[smaller].sum())
+    if settings.split_test in ("contradiction", "either"):
+        if kept_fit is None:
+            kept_fit = fit_policy(data, kept, settings.fit, tally=tally)
+        evidence = max(evidence, _contradiction(data, smaller, kept_fit, settings.fit.model))
     return evidence, kept
 
 
 def _contradiction(
-    data: StackedDemos,
-    kept: np.ndarray,
-    smaller: np.ndarray,
-    settings: FitSettings,
-    tally: Tally | None,
+    data: StackedDemos, smaller: np.ndarray, kept_fit: InnerFit, model: PolicyModel
 ) -> float:
     """Nats per step by which the kept group's policy predicts the smaller group below chance."""
-    fit = fit_policy(data, kept, settings, tally=tally)
     rows = smaller[data.demo]
-    log_likelihood = settings.model.transition_log_likelihoods(data, fit.params)[rows].sum()
+    log_likelihood = model.transition_log_likelihoods(data, kept_fit.params)[rows].sum()
     steps = data.lengths[smaller].sum()
-    return float((steps * settings.model.chance(data) - log_likelihood) / steps)
-
-
-def _heldout_gain(
-    data: StackedDemos,
-    trusted: np.ndarray,
-    kept: np.ndarray,
-    smaller: np.ndarray,
-    pooled: np.ndarray | None,
-    settings: FitSettings,
-    seed: int,
-    tally: Tally | None,
-) -> tuple[float, bool]:
-    """Held-out nats per step the split gains over the pooled policy on the smaller group.
-
-    The second value says whether the split also gains over all the trusted
-    demonstrations.
-    """
-    if pooled is None:
-        pooled = heldout(data, trusted, settings, seed=seed, tally=tally).totals
-    split = np.where(
-        kept,
-        heldout(data, kept, settings, seed=seed, tally=tally).totals,
-        heldout(data, smaller, settings, seed=seed, tally=tally).totals,
-    )
-    gain = split - pooled
-    return float(gain[smaller].sum() / data.lengths[smaller].sum()), bool(gain[trusted].sum() > 0)
+    return float((steps * model.chance(data) - log_likelihood) / steps)
 
 
 def crossfit_trust(data: StackedDemos, settings: TrustSettings, *, seed: int) -> Trust:
@@ -318,6 +296,8 @@ def crossfit_trust(data: StackedDemos, settings: TrustSettings, *, seed: int) ->
     )
     split_gain, dropped = float("nan"), 0
     if settings.split and trusted.sum() >= 3:
+        if pooled is None:  # the last round of the chance test scored another set
+            pooled = heldout(data, trusted, settings.fit, seed=seed, tally=tally).totals
         starts = worst_explained(data, trusted, settings.fit, tally)[: settings.split_starts]
         for start in starts:
             evidence, kept = _split(data, trusted, int(start), pooled, settings, seed, tally)
