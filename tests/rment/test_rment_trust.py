@@ -7,7 +7,14 @@ import pytest
 
 from rment_plugin.crossfit import FitSettings, fold_of, heldout
 from rment_plugin.data import StackedDemos
-from rment_plugin.trust import TrustSettings, crossfit_trust, worst_explained
+from rment_plugin.trust import (
+    TrustSettings,
+    crossfit_trust,
+    most_contradicted,
+    split_starts,
+    two_groups,
+    worst_explained,
+)
 
 
 def _demos(groups: list[tuple[np.ndarray, np.ndarray, int, int]], seed: int) -> StackedDemos:
@@ -187,3 +194,75 @@ def test_an_empty_trusted_set_is_rejected() -> None:
     data = _demos([(EXPERT, np.zeros(2), 2, 5)], seed=0)
     with pytest.raises(ValueError, match="At least one demonstration must be trusted."):
         heldout(data, np.zeros(2, dtype=bool), FitSettings(), seed=0)
+
+
+def test_most_contradicted_sums_the_single_demonstration_policies_shortfall() -> None:
+    from scipy.optimize import minimize
+
+    adversary = EXPERT[:, ::-1]
+    data = _demos([(EXPERT, np.zeros(2), 5, 30), (adversary, np.array([1.0, 1.0]), 2, 30)], 4)
+    members = np.array([True] * 6 + [False])  # the last one is not a member
+    order = most_contradicted(data, members, FitSettings())
+
+    def log_probs(theta, x):
+        z = x @ theta.reshape(3, 3)
+        return z - np.log(np.exp(z).sum(axis=1, keepdims=True))
+
+    shortfall = np.zeros(6)
+    for d in range(6):
+        own = data.demo == d
+        x, a = data.features[own], data.actions[own]
+
+        def loss(theta, x=x, a=a):
+            return -log_probs(theta, x)[np.arange(len(a)), a].mean() + 5e-4 * theta @ theta
+
+        theta = minimize(loss, np.zeros(9), method="BFGS", options={"gtol": 1e-9}).x
+        steps = log_probs(theta, data.features)[np.arange(len(data.actions)), data.actions]
+        for e in range(6):
+            if e != d:
+                shortfall[e] += max(0.0, -30 * np.log(3) - steps[data.demo == e].sum())
+    assert order.tolist() == np.argsort(-shortfall / 30, kind="stable").tolist()
+    assert order[0] == 5  # the adversary among the members is contradicted most
+
+
+def test_the_grid_worlds_adversary_in_its_own_corner_is_split_off() -> None:
+    # The permuted expert walks up the left wall into a corner the expert never
+    # visits, where the pooled policy (trained there by it alone) explains it
+    # well: the members explained worst are clean, and the EM started from
+    # them never separates the adversary. The clean demonstrations' own
+    # policies contradict it in the states they share, so it is ranked first.
+    from harness import plugins
+    from harness.demos import generate
+    from rment_plugin.data import stack_demos, stack_observations
+    from rment_plugin.learner import RMENTOptions, _candidate_maps
+
+    spec = plugins.get_env("gridworld")
+    clean = generate(spec, 10, seed=100)
+    demos = plugins.make_corruption("structured-adversary").apply(clean, spec, 4, seed=100)
+    trajectories, bad = list(demos.trajectories), np.asarray(demos.corrupted, dtype=bool)
+    options = RMENTOptions()
+    trust_map = next(iter(_candidate_maps(spec.task(), options).values()))
+    data = stack_demos(trajectories, trust_map.fit(stack_observations(trajectories)), 4)
+    settings = options.trust_settings()
+    everyone = np.ones(data.n_demos, dtype=bool)
+    worst = worst_explained(data, everyone, settings.fit)
+    assert not bad[worst[:3]].any()
+    assert not np.array_equal(two_groups(data, everyone, int(worst[0]), settings.fit), bad)
+    assert bad[most_contradicted(data, everyone, settings.fit)[:4]].all()
+    result = crossfit_trust(data, settings, seed=100)
+    np.testing.assert_array_equal(result.trusted, ~bad)
+    assert result.split_dropped == 4
+
+
+def test_the_split_starts_alternate_the_two_rankings_without_repeats() -> None:
+    adversary = EXPERT[:, ::-1]
+    data = _demos([(EXPERT, np.zeros(2), 5, 30), (adversary, np.array([1.0, 1.0]), 2, 30)], 4)
+    members = np.ones(7, dtype=bool)
+    contradicted = most_contradicted(data, members, FitSettings()).tolist()
+    worst = worst_explained(data, members, FitSettings()).tolist()
+    expected: list[int] = []
+    for pair in zip(contradicted[:3], worst[:3]):
+        expected += [d for d in dict.fromkeys(pair) if d not in expected]
+    starts = split_starts(data, members, FitSettings(), 3)
+    assert starts == expected
+    assert len(starts) == len(set(starts)) and starts[0] == contradicted[0]

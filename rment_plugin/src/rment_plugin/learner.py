@@ -140,7 +140,7 @@ class RMENTOptions:
             group's policy predicts the smaller group worse than chance),
             ``"heldout"`` (two groups explain the data better held out than
             one) or ``"either"``; :mod:`rment_plugin.trust`.
-        split_starts: Most starts of the two-group EM.
+        split_starts: EM starts taken from each of the trust rule's two rankings.
         split_evidence: Nats per step, on the smaller group, of evidence a
             split needs under ``split_test``.
         features: State feature map ``phi`` of the policy (unfitted); ``None``

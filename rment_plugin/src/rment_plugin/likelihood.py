@@ -29,10 +29,31 @@ from scipy.optimize import minimize
 from rment_plugin.data import StackedDemos
 
 
+#: Largest ``|logit|`` that ``exp`` takes without a shift (``exp(±300)`` is far inside float64).
+SAFE_LOGIT = 300.0
+
+
+def stabilize(logits: np.ndarray) -> np.ndarray:
+    """Shift each row of ``logits`` ``(N, A)`` by its maximum, in place, when ``exp`` needs it.
+
+    A row-wise maximum over a few actions is a slow reduction in NumPy
+    (several times the rest of an objective evaluation); two whole-array
+    reductions tell whether any logit is large enough to need it.
+    """
+    if logits.max() > SAFE_LOGIT or logits.min() < -SAFE_LOGIT:
+        logits -= logits.max(axis=1, keepdims=True)
+    return logits
+
+
+def row_sums(values: np.ndarray) -> np.ndarray:
+    """Row sums of ``values`` ``(N, A)`` as a matrix-vector product (faster than ``sum(axis=1)``)."""
+    return values @ np.ones(values.shape[1])
+
+
 def log_softmax(logits: np.ndarray) -> np.ndarray:
     """Return the row-wise log-softmax of ``logits`` ``(N, A)``, computed stably."""
-    shifted = logits - logits.max(axis=1, keepdims=True)
-    return shifted - np.log(np.exp(shifted).sum(axis=1, keepdims=True))
+    shifted = stabilize(np.array(logits, dtype=np.float64))
+    return shifted - np.log(row_sums(np.exp(shifted)))[:, None]
 
 
 def log_policy(features: np.ndarray, params: np.ndarray) -> np.ndarray:
@@ -107,10 +128,9 @@ class WeightedMaxEnt:
     def value_and_grad(self, flat: np.ndarray) -> tuple[float, np.ndarray]:
         """Return the objective and its exact gradient at the flattened ``Λ``."""
         params = flat.reshape(self._shape)
-        logits = self._features @ params
-        logits -= logits.max(axis=1, keepdims=True)
+        logits = stabilize(self._features @ params)
         probs = np.exp(logits)
-        norm = probs.sum(axis=1)
+        norm = row_sums(probs)
         log_likelihood = logits.ravel()[self._taken] - np.log(norm)
         value = -float(self._weights @ log_likelihood) + 0.5 * self.l2 * float(flat @ flat)
         # Residual P − Y, weighted per transition, reusing the probabilities' buffer.

@@ -25,8 +25,10 @@ Two assumptions, both stated to the user:
    test is held out by construction), or the two-group model explains the
    trusted demonstrations better held out than the pooled policy (and in
    total). Then the larger group (by number of demonstrations) is kept.
-   The EM is started from the ``split_starts`` demonstrations the pooled
-   policy explains worst per step, in turn, until a split is accepted.
+   The EM is started from the ``split_starts`` demonstrations most
+   contradicted by the others' single-demonstration policies and the
+   ``split_starts`` the pooled policy explains worst per step
+   (:func:`split_starts`), and the split with the most evidence is taken.
    Measured on the development seeds, each test misses a case the other
    finds: a few short wrong rollouts predict each other held out worse than
    the pooled policy does (LunarLander's structured adversary), and a wrong
@@ -50,6 +52,7 @@ demonstrations equally whatever their length.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,6 +64,12 @@ from rment_plugin.model import PolicyModel
 
 #: Most rounds of the trust iteration and of the two-group hard EM.
 MAX_ROUNDS = 20
+
+#: L-BFGS tolerance and iterations of the single-demonstration fits that only
+#: rank the EM's starts (:func:`most_contradicted`): a separable demonstration
+#: alone drives a tight fit through hundreds of iterations to move its
+#: probabilities in the third decimal.
+RANK_TOL, RANK_MAX_ITER = 1e-4, 100
 
 #: How a two-group split is accepted (module docstring).
 SPLIT_TESTS = ("either", "contradiction", "heldout")
@@ -76,8 +85,8 @@ class TrustSettings:
             log-likelihood must beat chance (length rule ``"total"``).
         split: Whether to look for a second coherent group (assumption 2).
         split_test: How a split is accepted, one of :data:`SPLIT_TESTS`.
-        split_starts: Most EM starts tried, the members the pooled policy
-            explains worst per step first, until a split is accepted.
+        split_starts: EM starts taken from each of the two rankings of
+            :func:`split_starts` (at most twice as many starts in all).
         split_evidence: Nats per step, on the smaller group's transitions,
             of evidence a split needs: how far below chance the larger
             group's policy predicts it (``"contradiction"``), or how much
@@ -174,26 +183,80 @@ def beats_chance(
     return trusted, gains, rounds, None
 
 
+def _per_demo(data: StackedDemos, transition_values: np.ndarray) -> np.ndarray:
+    return np.bincount(data.demo, weights=transition_values, minlength=data.n_demos)
+
+
 def worst_explained(
     data: StackedDemos, members: np.ndarray, settings: FitSettings, tally: Tally | None = None
 ) -> np.ndarray:
     """Return the members, worst explained per step by their pooled policy first.
 
-    They seed the second group of :func:`two_groups`: a minority policy is
-    best seeded by one of its own demonstrations, which the pooled policy
-    (fitted mostly to the majority) explains poorly.
+    A minority policy is best seeded by one of its own demonstrations, which
+    the pooled policy (fitted mostly to the majority) explains poorly where
+    the two policies share states.
     """
     pooled = fit_policy(data, members, settings, tally=tally)
-    per_step = (
-        np.bincount(
-            data.demo,
-            weights=settings.model.transition_log_likelihoods(data, pooled.params),
-            minlength=data.n_demos,
-        )
-        / data.lengths
-    )
+    per_step = _per_demo(data, settings.model.transition_log_likelihoods(data, pooled.params))
+    per_step = per_step / data.lengths
     order = np.argsort(np.where(members, per_step, np.inf), kind="stable")
     return order[: int(members.sum())]
+
+
+def most_contradicted(
+    data: StackedDemos, members: np.ndarray, settings: FitSettings, tally: Tally | None = None
+) -> np.ndarray:
+    """Return the members, most contradicted per step by the others' single-demonstration policies.
+
+    Each member's policy is fitted to that demonstration alone and scores
+    every other member; a member's contradiction is the nats by which those
+    policies predict it below chance, summed over them, per step of it. A
+    policy fitted to one demonstration is near chance outside the states it
+    visited, so only shared states count, and under assumption 2 a member of
+    the smaller group is contradicted by more of them. This finds a wrong
+    group whose own states the pooled policy explains well (the grid world's
+    adversary, in the upper-left corner nobody else visits), which
+    :func:`worst_explained` ranks last.
+    """
+    chance = settings.model.chance(data)
+    loose = dataclasses.replace(settings, tol=RANK_TOL, max_iter=RANK_MAX_ITER)
+    shortfall = np.zeros(data.n_demos)
+    for d in np.flatnonzero(members):
+        alone = np.zeros(data.n_demos, dtype=bool)
+        alone[d] = True
+        fit = fit_policy(data, alone, loose, tally=tally)
+        below = data.lengths * chance - _per_demo(
+            data, settings.model.transition_log_likelihoods(data, fit.params)
+        )
+        below[d] = 0.0
+        shortfall += np.maximum(below, 0.0)
+    order = np.argsort(np.where(members, -shortfall / data.lengths, np.inf), kind="stable")
+    return order[: int(members.sum())]
+
+
+def split_starts(
+    data: StackedDemos,
+    members: np.ndarray,
+    settings: FitSettings,
+    n_starts: int,
+    tally: Tally | None = None,
+) -> list[int]:
+    """The EM's starts: the first ``n_starts`` of each ranking, alternating, without repeats.
+
+    :func:`most_contradicted` finds wrong groups in states of their own and
+    :func:`worst_explained` wrong groups in the expert's states (measured on
+    the development seeds, each finds cases the other misses).
+    """
+    rankings = (
+        most_contradicted(data, members, settings, tally)[:n_starts],
+        worst_explained(data, members, settings, tally)[:n_starts],
+    )
+    starts: list[int] = []
+    for pair in zip(*rankings):
+        for d in pair:
+            if int(d) not in starts:
+                starts.append(int(d))
+    return starts
 
 
 def two_groups(
@@ -207,16 +270,20 @@ def two_groups(
 
     The second group starts as the member ``start``; each round every member
     goes to the group whose policy explains its actions better, and both
-    policies are refitted, until the groups repeat.
+    policies are refitted (from the last round's), until the groups repeat.
     """
     group_b = np.zeros(data.n_demos, dtype=bool)
     group_b[start] = True
+    start_a = start_b = None
     for _ in range(MAX_ROUNDS):
         group_a = members & ~group_b
         if not group_a.any() or not group_b.any():
             break
-        fit_a = fit_policy(data, group_a, settings, tally=tally)
-        fit_b = fit_policy(data, group_b, settings, tally=tally)
+        # Each round's groups differ from the last round's by a few members,
+        # so the last round's policies are close to this round's.
+        fit_a = fit_policy(data, group_a, settings, start=start_a, tally=tally)
+        fit_b = fit_policy(data, group_b, settings, start=start_b, tally=tally)
+        start_a, start_b = fit_a.params, fit_b.params
         delta = settings.model.transition_log_likelihoods(
             data, fit_b.params
         ) - settings.model.transition_log_likelihoods(data, fit_a.params)
@@ -231,19 +298,19 @@ def two_groups(
 def _split(
     data: StackedDemos,
     trusted: np.ndarray,
-    start: int,
+    group_b: np.ndarray,
     pooled: np.ndarray,
     settings: TrustSettings,
     seed: int,
     tally: Tally | None,
 ) -> tuple[float, np.ndarray]:
-    """Split the trusted demonstrations from ``start``: the split's evidence and the larger group.
+    """The evidence of splitting the trusted demonstrations into ``group_b`` and the rest.
 
-    The evidence is in nats per step on the smaller group (``-inf`` when the
-    EM leaves one group empty), by ``settings.split_test``; ``pooled`` holds
-    the trusted demonstrations' held-out totals under one policy.
+    Returns the evidence, in nats per step on the smaller group (``-inf``
+    when one group is empty), by ``settings.split_test``, and the larger
+    group; ``pooled`` holds the trusted demonstrations' held-out totals
+    under one policy.
     """
-    group_b = two_groups(data, trusted, start, settings.fit, tally)
     group_a = trusted & ~group_b
     if not group_a.any() or not group_b.any():
         return -np.inf, trusted
@@ -253,7 +320,9 @@ def _split(
     )
     kept, smaller = (group_a, group_b) if larger_a else (group_b, group_a)
     evidence, kept_fit = -np.inf, None
-    if settings.split_test in ("heldout", "either"):
+    if settings.split_test in ("heldout", "either") and _may_gain_held_out(
+        data, smaller, pooled, settings
+    ):
         kept_scores = heldout(data, kept, settings.fit, seed=seed, tally=tally)
         kept_fit = kept_scores.full  # the contradiction test's fit, not fitted twice
         split = np.where(
@@ -269,6 +338,23 @@ def _split(
             kept_fit = fit_policy(data, kept, settings.fit, tally=tally)
         evidence = max(evidence, _contradiction(data, smaller, kept_fit, settings.fit.model))
     return evidence, kept
+
+
+def _may_gain_held_out(
+    data: StackedDemos, smaller: np.ndarray, pooled: np.ndarray, settings: TrustSettings
+) -> bool:
+    """Whether the held-out test could accept a split off ``smaller``, before fitting it.
+
+    A single demonstration held out from a group of its own is scored at
+    chance (there is nothing else to fit), so its gain over the pooled
+    held-out score is known without a fit; when it is no evidence the
+    test's fits are skipped (most EM starts on clean data end here).
+    """
+    if smaller.sum() > 1:
+        return True
+    steps = data.lengths[smaller].sum()
+    gain = steps * settings.fit.model.chance(data) - pooled[smaller].sum()
+    return bool(gain / steps > settings.split_evidence)
 
 
 def _contradiction(
@@ -298,17 +384,23 @@ def crossfit_trust(data: StackedDemos, settings: TrustSettings, *, seed: int) ->
     if settings.split and trusted.sum() >= 3:
         if pooled is None:  # the last round of the chance test scored another set
             pooled = heldout(data, trusted, settings.fit, seed=seed, tally=tally).totals
-        starts = worst_explained(data, trusted, settings.fit, tally)[: settings.split_starts]
-        for start in starts:
-            evidence, kept = _split(data, trusted, int(start), pooled, settings, seed, tally)
-            if np.isfinite(evidence):
-                split_gain = evidence if np.isnan(split_gain) else max(split_gain, evidence)
-            if evidence > settings.split_evidence:
-                dropped = int(trusted.sum() - kept.sum())
-                # The kept group is tested against chance again with its own fits.
-                trusted, gains, more, _ = beats_chance(data, kept, settings, seed=seed, tally=tally)
-                rounds += more
-                break
+        best, kept = -np.inf, trusted
+        tried: set[bytes] = set()
+        for start in split_starts(data, trusted, settings.fit, settings.split_starts, tally):
+            group_b = two_groups(data, trusted, start, settings.fit, tally)
+            if group_b.tobytes() in tried:  # an earlier start's EM found this split
+                continue
+            tried.update({group_b.tobytes(), (trusted & ~group_b).tobytes()})
+            evidence, group = _split(data, trusted, group_b, pooled, settings, seed, tally)
+            if evidence > best:
+                best, kept = evidence, group
+        if np.isfinite(best):
+            split_gain = best
+        if best > settings.split_evidence:
+            dropped = int(trusted.sum() - kept.sum())
+            # The kept group is tested against chance again with its own fits.
+            trusted, gains, more, _ = beats_chance(data, kept, settings, seed=seed, tally=tally)
+            rounds += more
     return Trust(
         trusted=trusted,
         gains=gains,
