@@ -28,6 +28,23 @@ def test_demo_scores_are_average_log_likelihoods(make_instance) -> None:
     np.testing.assert_allclose(demo_scores(data, params), expected, rtol=1e-12)
 
 
+@pytest.mark.parametrize("scale", [1.0, 400.0])
+def test_scores_and_objective_hold_with_logits_beyond_exps_safe_range(make_instance, scale) -> None:
+    # Scale 400 puts logits far past the unshifted exp's range (|logit| <= 300):
+    # the rows must then be shifted, or exp overflows to inf.
+    rng = np.random.default_rng(3)
+    data = make_instance(rng, 4)
+    params = scale * rng.normal(size=(data.n_features, data.n_actions))
+    logits = data.features @ params
+    chosen = logits[np.arange(len(data.actions)), data.actions] - logsumexp(logits, axis=1)
+    expected = np.bincount(data.demo, weights=chosen) / data.lengths
+    np.testing.assert_allclose(demo_scores(data, params), expected, rtol=1e-10)
+    weights = np.full(4, 0.25)
+    value, grad = WeightedMaxEnt(data, weights, l2=0.0).value_and_grad(params.ravel())
+    assert value == pytest.approx(-weights @ expected, rel=1e-10)
+    assert np.isfinite(grad).all()
+
+
 def test_gradient_matches_finite_differences(make_instance) -> None:
     rng = np.random.default_rng(1)
     data = make_instance(rng, 6)

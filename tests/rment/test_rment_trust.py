@@ -202,7 +202,7 @@ def test_most_contradicted_sums_the_single_demonstration_policies_shortfall() ->
     adversary = EXPERT[:, ::-1]
     data = _demos([(EXPERT, np.zeros(2), 5, 30), (adversary, np.array([1.0, 1.0]), 2, 30)], 4)
     members = np.array([True] * 6 + [False])  # the last one is not a member
-    order = most_contradicted(data, members, FitSettings())
+    order = most_contradicted(data, members, FitSettings(), seed=0)
 
     def log_probs(theta, x):
         z = x @ theta.reshape(3, 3)
@@ -248,7 +248,7 @@ def test_the_grid_worlds_adversary_in_its_own_corner_is_split_off() -> None:
     worst = worst_explained(data, everyone, settings.fit)
     assert not bad[worst[:3]].any()
     assert not np.array_equal(two_groups(data, everyone, int(worst[0]), settings.fit), bad)
-    assert bad[most_contradicted(data, everyone, settings.fit)[:4]].all()
+    assert bad[most_contradicted(data, everyone, settings.fit, seed=100)[:4]].all()
     result = crossfit_trust(data, settings, seed=100)
     np.testing.assert_array_equal(result.trusted, ~bad)
     assert result.split_dropped == 4
@@ -258,11 +258,25 @@ def test_the_split_starts_alternate_the_two_rankings_without_repeats() -> None:
     adversary = EXPERT[:, ::-1]
     data = _demos([(EXPERT, np.zeros(2), 5, 30), (adversary, np.array([1.0, 1.0]), 2, 30)], 4)
     members = np.ones(7, dtype=bool)
-    contradicted = most_contradicted(data, members, FitSettings()).tolist()
+    contradicted = most_contradicted(data, members, FitSettings(), seed=0).tolist()
     worst = worst_explained(data, members, FitSettings()).tolist()
     expected: list[int] = []
-    for pair in zip(contradicted[:3], worst[:3]):
+    for pair in zip(contradicted[:3], worst[:3], strict=True):
         expected += [d for d in dict.fromkeys(pair) if d not in expected]
-    starts = split_starts(data, members, FitSettings(), 3)
+    starts = split_starts(data, members, FitSettings(), 3, seed=0)
     assert starts == expected
     assert len(starts) == len(set(starts)) and starts[0] == contradicted[0]
+
+
+def test_at_most_rank_voters_single_demonstration_policies_are_fitted() -> None:
+    from rment_plugin.crossfit import Tally
+    from rment_plugin.trust import RANK_VOTERS
+
+    data = _demos([(EXPERT, np.zeros(2), RANK_VOTERS + 8, 5)], seed=5)
+    members = np.ones(data.n_demos, dtype=bool)
+    tally = Tally()
+    order = most_contradicted(data, members, FitSettings(), seed=0, tally=tally)
+    assert tally.fits == RANK_VOTERS
+    assert sorted(order.tolist()) == list(range(data.n_demos))
+    again = most_contradicted(data, members, FitSettings(), seed=0)
+    np.testing.assert_array_equal(order, again)

@@ -28,7 +28,6 @@ from scipy.optimize import minimize
 
 from rment_plugin.data import StackedDemos
 
-
 #: Largest ``|logit|`` that ``exp`` takes without a shift (``exp(±300)`` is far inside float64).
 SAFE_LOGIT = 300.0
 
@@ -46,7 +45,7 @@ def stabilize(logits: np.ndarray) -> np.ndarray:
 
 
 def row_sums(values: np.ndarray) -> np.ndarray:
-    """Row sums of ``values`` ``(N, A)`` as a matrix-vector product (faster than ``sum(axis=1)``)."""
+    """Row sums of ``values`` ``(N, A)`` as a matrix-vector product (a narrow reduction is slow)."""
     return values @ np.ones(values.shape[1])
 
 

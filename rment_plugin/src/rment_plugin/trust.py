@@ -71,6 +71,11 @@ MAX_ROUNDS = 20
 #: probabilities in the third decimal.
 RANK_TOL, RANK_MAX_ITER = 1e-4, 100
 
+#: Most single-demonstration policies that score the members (a seeded sample
+#: beyond this): each scores every transition, so more would make the fit
+#: time grow with the number of demonstrations times the transitions.
+RANK_VOTERS = 32
+
 #: How a two-group split is accepted (module docstring).
 SPLIT_TESTS = ("either", "contradiction", "heldout")
 
@@ -204,11 +209,17 @@ def worst_explained(
 
 
 def most_contradicted(
-    data: StackedDemos, members: np.ndarray, settings: FitSettings, tally: Tally | None = None
+    data: StackedDemos,
+    members: np.ndarray,
+    settings: FitSettings,
+    *,
+    seed: int,
+    tally: Tally | None = None,
 ) -> np.ndarray:
     """Return the members, most contradicted per step by the others' single-demonstration policies.
 
-    Each member's policy is fitted to that demonstration alone and scores
+    Each member's policy (of at most :data:`RANK_VOTERS` members, a sample
+    seeded by ``seed``) is fitted to that demonstration alone and scores
     every other member; a member's contradiction is the nats by which those
     policies predict it below chance, summed over them, per step of it. A
     policy fitted to one demonstration is near chance outside the states it
@@ -221,7 +232,10 @@ def most_contradicted(
     chance = settings.model.chance(data)
     loose = dataclasses.replace(settings, tol=RANK_TOL, max_iter=RANK_MAX_ITER)
     shortfall = np.zeros(data.n_demos)
-    for d in np.flatnonzero(members):
+    voters = np.flatnonzero(members)
+    if len(voters) > RANK_VOTERS:
+        voters = np.sort(np.random.default_rng(seed).choice(voters, RANK_VOTERS, replace=False))
+    for d in voters:
         alone = np.zeros(data.n_demos, dtype=bool)
         alone[d] = True
         fit = fit_policy(data, alone, loose, tally=tally)
@@ -239,6 +253,8 @@ def split_starts(
     members: np.ndarray,
     settings: FitSettings,
     n_starts: int,
+    *,
+    seed: int,
     tally: Tally | None = None,
 ) -> list[int]:
     """The EM's starts: the first ``n_starts`` of each ranking, alternating, without repeats.
@@ -248,11 +264,11 @@ def split_starts(
     the development seeds, each finds cases the other misses).
     """
     rankings = (
-        most_contradicted(data, members, settings, tally)[:n_starts],
+        most_contradicted(data, members, settings, seed=seed, tally=tally)[:n_starts],
         worst_explained(data, members, settings, tally)[:n_starts],
     )
     starts: list[int] = []
-    for pair in zip(*rankings):
+    for pair in zip(*rankings, strict=True):
         for d in pair:
             if int(d) not in starts:
                 starts.append(int(d))
@@ -386,7 +402,9 @@ def crossfit_trust(data: StackedDemos, settings: TrustSettings, *, seed: int) ->
             pooled = heldout(data, trusted, settings.fit, seed=seed, tally=tally).totals
         best, kept = -np.inf, trusted
         tried: set[bytes] = set()
-        for start in split_starts(data, trusted, settings.fit, settings.split_starts, tally):
+        for start in split_starts(
+            data, trusted, settings.fit, settings.split_starts, seed=seed, tally=tally
+        ):
             group_b = two_groups(data, trusted, start, settings.fit, tally)
             if group_b.tobytes() in tried:  # an earlier start's EM found this split
                 continue
