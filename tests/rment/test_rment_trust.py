@@ -254,18 +254,28 @@ def test_the_grid_worlds_adversary_in_its_own_corner_is_split_off() -> None:
     assert result.split_dropped == 4
 
 
-def test_the_split_starts_alternate_the_two_rankings_without_repeats() -> None:
+def test_the_split_starts_alternate_contradicted_prefixes_and_worst_explained_singles() -> None:
     adversary = EXPERT[:, ::-1]
-    data = _demos([(EXPERT, np.zeros(2), 5, 30), (adversary, np.array([1.0, 1.0]), 2, 30)], 4)
-    members = np.ones(7, dtype=bool)
+    data = _demos([(EXPERT, np.zeros(2), 9, 30), (adversary, np.array([1.0, 1.0]), 3, 30)], 4)
+    members = np.ones(12, dtype=bool)
     contradicted = most_contradicted(data, members, FitSettings(), seed=0).tolist()
     worst = worst_explained(data, members, FitSettings()).tolist()
-    expected: list[int] = []
-    for pair in zip(contradicted[:3], worst[:3], strict=True):
-        expected += [d for d in dict.fromkeys(pair) if d not in expected]
+    expected: list[list[int]] = []
+    for group in (
+        contradicted[:1],
+        [worst[0]],
+        contradicted[:2],
+        [worst[1]],
+        contradicted[:4],
+        [worst[2]],
+    ):
+        if sorted(group) not in expected:
+            expected.append(sorted(group))
     starts = split_starts(data, members, FitSettings(), 3, seed=0)
-    assert starts == expected
-    assert len(starts) == len(set(starts)) and starts[0] == contradicted[0]
+    assert [start.tolist() for start in starts] == expected
+    # Prefixes stop at half the members: 4 members allow prefixes of 1 and 2 only.
+    few = split_starts(data, np.arange(12) < 4, FitSettings(), 3, seed=0)
+    assert max(len(start) for start in few) == 2
 
 
 def test_at_most_rank_voters_single_demonstration_policies_are_fitted() -> None:

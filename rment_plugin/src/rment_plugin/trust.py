@@ -25,10 +25,11 @@ Two assumptions, both stated to the user:
    test is held out by construction), or the two-group model explains the
    trusted demonstrations better held out than the pooled policy (and in
    total). Then the larger group (by number of demonstrations) is kept.
-   The EM is started from the ``split_starts`` demonstrations most
-   contradicted by the others' single-demonstration policies and the
-   ``split_starts`` the pooled policy explains worst per step
-   (:func:`split_starts`), and the split with the most evidence is taken.
+   The EM is started from the first 1, 2, 4, ... demonstrations most
+   contradicted by the others' single-demonstration policies and from each
+   of those the pooled policy explains worst per step (``split_starts`` of
+   each, :func:`split_starts`), and the split with the most evidence is
+   taken.
    Measured on the development seeds, each test misses a case the other
    finds: a few short wrong rollouts predict each other held out worse than
    the pooled policy does (LunarLander's structured adversary), and a wrong
@@ -53,6 +54,7 @@ demonstrations equally whatever their length.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -256,35 +258,42 @@ def split_starts(
     *,
     seed: int,
     tally: Tally | None = None,
-) -> list[int]:
-    """The EM's starts: the first ``n_starts`` of each ranking, alternating, without repeats.
+) -> list[np.ndarray]:
+    """The EM's first second groups (member indices), alternating two rankings, without repeats.
 
-    :func:`most_contradicted` finds wrong groups in states of their own and
-    :func:`worst_explained` wrong groups in the expert's states (measured on
-    the development seeds, each finds cases the other misses).
+    The first 1, 2, 4, ... of :func:`most_contradicted` (``n_starts`` such
+    prefixes, each at most half the members), which find wrong groups in
+    states of their own, and the first ``n_starts`` of
+    :func:`worst_explained` one at a time, which find wrong groups in the
+    expert's states (measured on the development seeds, each finds cases
+    the other misses). A prefix, not one demonstration: a single wrong
+    demonstration's policy explains its group's other members worse than
+    the larger group that memorized them does, so the EM from it stops with
+    part of the group.
     """
-    rankings = (
-        most_contradicted(data, members, settings, seed=seed, tally=tally)[:n_starts],
-        worst_explained(data, members, settings, tally)[:n_starts],
-    )
-    starts: list[int] = []
-    for pair in zip(*rankings, strict=True):
-        for d in pair:
-            if int(d) not in starts:
-                starts.append(int(d))
-    return starts
+    contradicted = most_contradicted(data, members, settings, seed=seed, tally=tally)
+    worst = worst_explained(data, members, settings, tally)
+    half = max(1, int(members.sum()) // 2)
+    prefixes = [contradicted[: 2**i] for i in range(n_starts) if 2**i <= half]
+    singles = [worst[i : i + 1] for i in range(min(n_starts, len(worst)))]
+    starts: dict[tuple[int, ...], np.ndarray] = {}
+    for pair in itertools.zip_longest(prefixes, singles):
+        for group in pair:
+            if group is not None:
+                starts.setdefault(tuple(sorted(group.tolist())), np.sort(group))
+    return list(starts.values())
 
 
 def two_groups(
     data: StackedDemos,
     members: np.ndarray,
-    start: int,
+    start: int | np.ndarray,
     settings: FitSettings,
     tally: Tally | None = None,
 ) -> np.ndarray:
     """Split ``members`` into two coherent groups by hard EM; returns the second group's mask.
 
-    The second group starts as the member ``start``; each round every member
+    The second group starts as the member(s) ``start``; each round every member
     goes to the group whose policy explains its actions better, and both
     policies are refitted (from the last round's), until the groups repeat.
     """
