@@ -254,21 +254,16 @@ def test_the_grid_worlds_adversary_in_its_own_corner_is_split_off() -> None:
     assert result.split_dropped == 4
 
 
-def test_the_split_starts_alternate_contradicted_prefixes_and_worst_explained_singles() -> None:
+def test_the_split_starts_are_contradicted_singles_and_prefixes_then_worst_explained() -> None:
     adversary = EXPERT[:, ::-1]
     data = _demos([(EXPERT, np.zeros(2), 9, 30), (adversary, np.array([1.0, 1.0]), 3, 30)], 4)
     members = np.ones(12, dtype=bool)
     contradicted = most_contradicted(data, members, FitSettings(), seed=0).tolist()
     worst = worst_explained(data, members, FitSettings()).tolist()
+    singles = [[d] for d in contradicted[:3]]
+    prefixes = [contradicted[:1], contradicted[:2], contradicted[:4]]
     expected: list[list[int]] = []
-    for group in (
-        contradicted[:1],
-        [worst[0]],
-        contradicted[:2],
-        [worst[1]],
-        contradicted[:4],
-        [worst[2]],
-    ):
+    for group in singles + prefixes + [[d] for d in worst[:3]]:
         if sorted(group) not in expected:
             expected.append(sorted(group))
     starts = split_starts(data, members, FitSettings(), 3, seed=0)

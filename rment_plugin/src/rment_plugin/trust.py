@@ -25,11 +25,10 @@ Two assumptions, both stated to the user:
    test is held out by construction), or the two-group model explains the
    trusted demonstrations better held out than the pooled policy (and in
    total). Then the larger group (by number of demonstrations) is kept.
-   The EM is started from the first 1, 2, 4, ... demonstrations most
-   contradicted by the others' single-demonstration policies and from each
-   of those the pooled policy explains worst per step (``split_starts`` of
-   each, :func:`split_starts`), and the split with the most evidence is
-   taken.
+   The EM is started from the demonstrations most contradicted by the
+   others' single-demonstration policies (alone, and the first 1, 2, 4, ...
+   together) and from those the pooled policy explains worst per step
+   (:func:`split_starts`), and the split with the most evidence is taken.
    Measured on the development seeds, each test misses a case the other
    finds: a few short wrong rollouts predict each other held out worse than
    the pooled policy does (LunarLander's structured adversary), and a wrong
@@ -54,7 +53,6 @@ demonstrations equally whatever their length.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -92,8 +90,8 @@ class TrustSettings:
             log-likelihood must beat chance (length rule ``"total"``).
         split: Whether to look for a second coherent group (assumption 2).
         split_test: How a split is accepted, one of :data:`SPLIT_TESTS`.
-        split_starts: EM starts taken from each of the two rankings of
-            :func:`split_starts` (at most twice as many starts in all).
+        split_starts: Members taken from each ranking of
+            :func:`split_starts` to start the EM (and prefixes of the first).
         split_evidence: Nats per step, on the smaller group's transitions,
             of evidence a split needs: how far below chance the larger
             group's policy predicts it (``"contradiction"``), or how much
@@ -259,28 +257,32 @@ def split_starts(
     seed: int,
     tally: Tally | None = None,
 ) -> list[np.ndarray]:
-    """The EM's first second groups (member indices), alternating two rankings, without repeats.
+    """The EM's first second groups (sorted member indices), without repeats.
 
-    The first 1, 2, 4, ... of :func:`most_contradicted` (``n_starts`` such
-    prefixes, each at most half the members), which find wrong groups in
-    states of their own, and the first ``n_starts`` of
-    :func:`worst_explained` one at a time, which find wrong groups in the
-    expert's states (measured on the development seeds, each finds cases
-    the other misses). A prefix, not one demonstration: a single wrong
-    demonstration's policy explains its group's other members worse than
-    the larger group that memorized them does, so the EM from it stops with
-    part of the group.
+    From :func:`most_contradicted`, which finds wrong groups in states of
+    their own: each of its first ``n_starts`` members alone, then its first
+    1, 2, 4, ... members together (``n_starts`` prefixes, each at most half
+    the members); from :func:`worst_explained`, which finds wrong groups in
+    the expert's states, each of its first ``n_starts`` alone. The prefixes
+    because the EM started from one wrong demonstration often stops with
+    part of its group (the larger group's policy, fitted to the rest of it,
+    has memorized their states), and which part differs with the start.
+    Measured on the grid world's adversary, development seeds 100-107, k =
+    2-8: cells with an adversarial rollout kept 12 of 32 from the single
+    starts, 6 from the prefixes, 4 from both.
     """
     contradicted = most_contradicted(data, members, settings, seed=seed, tally=tally)
     worst = worst_explained(data, members, settings, tally)
     half = max(1, int(members.sum()) // 2)
-    prefixes = [contradicted[: 2**i] for i in range(n_starts) if 2**i <= half]
-    singles = [worst[i : i + 1] for i in range(min(n_starts, len(worst)))]
+    groups = (
+        [contradicted[i : i + 1] for i in range(n_starts)]
+        + [contradicted[: 2**i] for i in range(n_starts) if 2**i <= half]
+        + [worst[i : i + 1] for i in range(n_starts)]
+    )
     starts: dict[tuple[int, ...], np.ndarray] = {}
-    for pair in itertools.zip_longest(prefixes, singles):
-        for group in pair:
-            if group is not None:
-                starts.setdefault(tuple(sorted(group.tolist())), np.sort(group))
+    for group in groups:
+        if len(group):
+            starts.setdefault(tuple(sorted(group.tolist())), np.sort(group))
     return list(starts.values())
 
 
