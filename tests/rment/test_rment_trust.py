@@ -285,14 +285,3 @@ def test_at_most_rank_voters_single_demonstration_policies_are_fitted() -> None:
     assert sorted(order.tolist()) == list(range(data.n_demos))
     again = most_contradicted(data, members, FitSettings(), seed=0)
     np.testing.assert_array_equal(order, again)
-
-
-def test_two_coherent_groups_of_as_many_demonstrations_are_not_split() -> None:
-    # Four and four: the two policies contradict each other, but the largest
-    # coherent group, the rule's assumption, does not exist.
-    adversary = EXPERT[:, ::-1]
-    four = _demos([(EXPERT, np.zeros(2), 4, 40), (adversary, np.array([1.5, 1.5]), 4, 40)], 2)
-    assert crossfit_trust(four, TrustSettings(), seed=0).split_dropped == 0
-    five = _demos([(EXPERT, np.zeros(2), 5, 40), (adversary, np.array([1.5, 1.5]), 4, 40)], 2)
-    result = crossfit_trust(five, TrustSettings(), seed=0)
-    assert result.trusted.tolist() == [True] * 5 + [False] * 4

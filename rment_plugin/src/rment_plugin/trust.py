@@ -24,8 +24,7 @@ Two assumptions, both stated to the user:
    contradict each other; the smaller group never entered that fit, so the
    test is held out by construction), or the two-group model explains the
    trusted demonstrations better held out than the pooled policy (and in
-   total). Then the larger group (by number of demonstrations) is kept;
-   two groups of as many demonstrations are not split.
+   total). Then the larger group (by number of demonstrations) is kept.
    The EM is started from the demonstrations most contradicted by the
    others' single-demonstration policies (alone, and the first 1, 2, 4, ...
    together) and from those the pooled policy explains worst per step
@@ -335,16 +334,18 @@ def _split(
     """The evidence of splitting the trusted demonstrations into ``group_b`` and the rest.
 
     Returns the evidence, in nats per step on the smaller group (``-inf``
-    when one group is empty or both are as many), by ``settings.split_test``, and the larger
+    when one group is empty), by ``settings.split_test``, and the larger
     group; ``pooled`` holds the trusted demonstrations' held-out totals
     under one policy.
     """
     group_a = trusted & ~group_b
     if not group_a.any() or not group_b.any():
         return -np.inf, trusted
-    if group_a.sum() == group_b.sum():  # assumption 2 cannot say which is the expert's
-        return -np.inf, trusted
-    kept, smaller = (group_a, group_b) if group_a.sum() > group_b.sum() else (group_b, group_a)
+    larger_a = (group_a.sum(), data.lengths[group_a].sum()) >= (
+        group_b.sum(),
+        data.lengths[group_b].sum(),
+    )
+    kept, smaller = (group_a, group_b) if larger_a else (group_b, group_a)
     evidence, kept_fit = -np.inf, None
     if settings.split_test in ("heldout", "either") and _may_gain_held_out(
         data, smaller, pooled, settings
