@@ -162,7 +162,7 @@ def heldout(
     else:
         # A single trusted demonstration has no held-out fit: nothing else to learn from.
         ll[trusted[data.demo]] = settings.model.chance(data)
-    totals = np.bincount(data.demo, weights=ll, minlength=data.n_demos)
+    totals = data.per_demo(ll)
     return HeldOut(totals=totals, full=full)
 
 

@@ -63,6 +63,10 @@ class StackedDemos:
         """Number of state features ``K``."""
         return self.features.shape[1]
 
+    def per_demo(self, values: np.ndarray) -> np.ndarray:
+        """Sum per-transition ``values`` ``(N,)`` over each demonstration, ``(D,)``."""
+        return np.bincount(self.demo, weights=values, minlength=self.n_demos)
+
 
 def stack_observations(demos: Sequence[Trajectory]) -> np.ndarray:
     """Return the observations at which an action was taken, all demonstrations stacked.

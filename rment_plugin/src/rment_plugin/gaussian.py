@@ -156,7 +156,7 @@ class GaussianModel:
     def demo_scores(self, data: StackedDemos, params: GaussianParams) -> np.ndarray:
         """Every demonstration's average log-likelihood ``c_d``, shape ``(D,)``."""
         ll = self.transition_log_likelihoods(data, params)
-        return np.bincount(data.demo, weights=ll, minlength=data.n_demos) / data.lengths
+        return data.per_demo(ll) / data.lengths
 
     def penalty(self, params: GaussianParams, l2: float) -> float:
         """``(l2 / 2) tr(W Σ⁻¹ Wᵀ)``, the ridge in the covariance's metric."""

@@ -69,7 +69,7 @@ def transition_log_likelihoods(data: StackedDemos, params: np.ndarray) -> np.nda
 def demo_scores(data: StackedDemos, params: np.ndarray) -> np.ndarray:
     """Return every demonstration's average log-likelihood ``c_d(Λ)``, shape ``(D,)``."""
     ll = transition_log_likelihoods(data, params)
-    return np.bincount(data.demo, weights=ll, minlength=data.n_demos) / data.lengths
+    return data.per_demo(ll) / data.lengths
 
 
 @dataclass(frozen=True)

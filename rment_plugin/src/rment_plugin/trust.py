@@ -57,7 +57,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rment_plugin.crossfit import FitSettings, Tally, fit_policy, heldout
+from rment_plugin.crossfit import FitSettings, HeldOut, Tally, fit_policy, heldout
 from rment_plugin.data import StackedDemos
 from rment_plugin.likelihood import InnerFit
 from rment_plugin.model import PolicyModel
@@ -154,7 +154,7 @@ def beats_chance(
     *,
     seed: int,
     tally: Tally | None = None,
-) -> tuple[np.ndarray, np.ndarray, int, np.ndarray | None]:
+) -> tuple[np.ndarray, np.ndarray, int, HeldOut | None]:
     """Iterate the held-out chance test from ``start`` until the trusted set repeats.
 
     Only demonstrations of ``start`` can be trusted: after a split, a
@@ -162,7 +162,7 @@ def beats_chance(
 
     Returns:
         The trusted mask, the last gains, the rounds taken, and the held-out
-        totals of the trusted set when the last round scored exactly that set
+        scores of the trusted set when the last round scored exactly that set
         (``None`` otherwise).
 
     """
@@ -174,13 +174,13 @@ def beats_chance(
     seen: set[bytes] = set()
     while rounds < MAX_ROUNDS:
         rounds += 1
-        totals = heldout(data, trusted, settings.fit, seed=seed, tally=tally).totals
-        gains = _gains(data, totals, settings.fit.length, settings.fit.model)
+        scores = heldout(data, trusted, settings.fit, seed=seed, tally=tally)
+        gains = _gains(data, scores.totals, settings.fit.length, settings.fit.model)
         keep = (gains > threshold) & candidates
         if not keep.any():
             keep[int(np.argmax(np.where(candidates, gains, -np.inf)))] = True
         if np.array_equal(keep, trusted):
-            return trusted, gains, rounds, totals
+            return trusted, gains, rounds, scores
         if keep.tobytes() in seen:  # a cycle: stop at its current member
             return keep, gains, rounds, None
         seen.add(trusted.tobytes())
@@ -188,21 +188,23 @@ def beats_chance(
     return trusted, gains, rounds, None
 
 
-def _per_demo(data: StackedDemos, transition_values: np.ndarray) -> np.ndarray:
-    return np.bincount(data.demo, weights=transition_values, minlength=data.n_demos)
-
-
 def worst_explained(
-    data: StackedDemos, members: np.ndarray, settings: FitSettings, tally: Tally | None = None
+    data: StackedDemos,
+    members: np.ndarray,
+    settings: FitSettings,
+    tally: Tally | None = None,
+    pooled: InnerFit | None = None,
 ) -> np.ndarray:
     """Return the members, worst explained per step by their pooled policy first.
 
     A minority policy is best seeded by one of its own demonstrations, which
     the pooled policy (fitted mostly to the majority) explains poorly where
-    the two policies share states.
+    the two policies share states. ``pooled`` is that policy's fit when the
+    caller has it (the chance test's last round fitted it), else it is fitted.
     """
-    pooled = fit_policy(data, members, settings, tally=tally)
-    per_step = _per_demo(data, settings.model.transition_log_likelihoods(data, pooled.params))
+    if pooled is None:
+        pooled = fit_policy(data, members, settings, tally=tally)
+    per_step = data.per_demo(settings.model.transition_log_likelihoods(data, pooled.params))
     per_step = per_step / data.lengths
     order = np.argsort(np.where(members, per_step, np.inf), kind="stable")
     return order[: int(members.sum())]
@@ -239,8 +241,8 @@ def most_contradicted(
         alone = np.zeros(data.n_demos, dtype=bool)
         alone[d] = True
         fit = fit_policy(data, alone, loose, tally=tally)
-        below = data.lengths * chance - _per_demo(
-            data, settings.model.transition_log_likelihoods(data, fit.params)
+        below = data.lengths * chance - data.per_demo(
+            settings.model.transition_log_likelihoods(data, fit.params)
         )
         below[d] = 0.0
         shortfall += np.maximum(below, 0.0)
@@ -256,6 +258,7 @@ def split_starts(
     *,
     seed: int,
     tally: Tally | None = None,
+    pooled: InnerFit | None = None,
 ) -> list[np.ndarray]:
     """The EM's first second groups (sorted member indices), without repeats.
 
@@ -269,10 +272,11 @@ def split_starts(
     has memorized their states), and which part differs with the start.
     Measured on the grid world's adversary, development seeds 100-107, k =
     2-8: cells with an adversarial rollout kept 12 of 32 from the single
-    starts, 6 from the prefixes, 4 from both.
+    starts, 6 from the prefixes, 4 from both. ``pooled`` is passed on to
+    :func:`worst_explained`.
     """
     contradicted = most_contradicted(data, members, settings, seed=seed, tally=tally)
-    worst = worst_explained(data, members, settings, tally)
+    worst = worst_explained(data, members, settings, tally, pooled)
     half = max(1, int(members.sum()) // 2)
     groups = (
         [contradicted[i : i + 1] for i in range(n_starts)]
@@ -314,7 +318,7 @@ def two_groups(
         delta = settings.model.transition_log_likelihoods(
             data, fit_b.params
         ) - settings.model.transition_log_likelihoods(data, fit_a.params)
-        prefers_b = np.bincount(data.demo, weights=delta, minlength=data.n_demos) > 0
+        prefers_b = data.per_demo(delta) > 0
         proposal = members & prefers_b
         if np.array_equal(proposal, group_b):
             break
@@ -410,17 +414,24 @@ def crossfit_trust(data: StackedDemos, settings: TrustSettings, *, seed: int) ->
     split_gain, dropped = float("nan"), 0
     if settings.split and trusted.sum() >= 3:
         if pooled is None:  # the last round of the chance test scored another set
-            pooled = heldout(data, trusted, settings.fit, seed=seed, tally=tally).totals
+            pooled = heldout(data, trusted, settings.fit, seed=seed, tally=tally)
         best, kept = -np.inf, trusted
         tried: set[bytes] = set()
-        for start in split_starts(
-            data, trusted, settings.fit, settings.split_starts, seed=seed, tally=tally
-        ):
+        starts = split_starts(
+            data,
+            trusted,
+            settings.fit,
+            settings.split_starts,
+            seed=seed,
+            tally=tally,
+            pooled=pooled.full,
+        )
+        for start in starts:
             group_b = two_groups(data, trusted, start, settings.fit, tally)
             if group_b.tobytes() in tried:  # an earlier start's EM found this split
                 continue
             tried.update({group_b.tobytes(), (trusted & ~group_b).tobytes()})
-            evidence, group = _split(data, trusted, group_b, pooled, settings, seed, tally)
+            evidence, group = _split(data, trusted, group_b, pooled.totals, settings, seed, tally)
             if evidence > best:
                 best, kept = evidence, group
         if np.isfinite(best):
