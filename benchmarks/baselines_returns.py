@@ -5,8 +5,8 @@ Each job fits one learner to ``--demos`` clean expert demonstrations
 policy greedily for ``--episodes`` episodes and normalizes the mean return with
 the environment's reference returns: (R - R_random) / (R_expert - R_random).
 FEM and GTAL also report their learning curve: the normalized true return of
-their training episodes against environment steps, and the steps at which it
-first reaches ``--threshold``.
+their training episodes against environment steps, the steps at which it
+first reaches ``--threshold``, and its steps to plateau (:func:`steps_to_plateau`).
 
 Targets: BC >= 0.95 in the grid world and >= 0.9 on cartpole, mountaincar and
 acrobot; FEM and GTAL >= 0.8 on cartpole and acrobot within 1.5 M environment
@@ -61,6 +61,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--episodes", type=int, default=None, help="evaluation episodes (50)")
     parser.add_argument("--threshold", type=float, default=0.8, help="curve level to reach")
     parser.add_argument(
+        "--plateau-margin", type=float, default=0.05, help="plateau: within this of the end"
+    )
+    parser.add_argument(
         "--opt", action="append", default=[], metavar="LEARNER.KEY=VALUE", help="learner option"
     )
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (1 per core)")
@@ -113,8 +116,33 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def normalize_rows(rows: list[dict[str, Any]], threshold: float) -> list[dict[str, Any]]:
-    """Add normalized returns, curves and the steps to ``threshold`` with today's references."""
+def steps_to_plateau(
+    steps: list[int], values: list[float | None], margin: float, window: int = 3
+) -> int | None:
+    """Return the first checkpoint from which the curve stays within ``margin`` of its end level.
+
+    The curve is smoothed by a trailing mean over ``window`` checkpoints; its
+    end level is the last smoothed value (``curve_end`` in the summary: a
+    curve that plateaus at its first point has learned nothing). ``None``
+    when the curve has fewer than ``window`` points or a missing one.
+    """
+    if len(values) < window or any(v is None for v in values):
+        return None
+    smoothed = _smoothed(values, window)
+    away = np.flatnonzero(np.abs(smoothed - smoothed[-1]) > margin)
+    first = 0 if len(away) == 0 else int(away[-1]) + 1
+    return int(steps[first + window - 1])
+
+
+def _smoothed(values: list[float | None], window: int = 3) -> np.ndarray:
+    """Trailing mean of ``values`` over ``window`` points (``len - window + 1`` of them)."""
+    return np.convolve(np.asarray(values, dtype=float), np.ones(window) / window, mode="valid")
+
+
+def normalize_rows(
+    rows: list[dict[str, Any]], threshold: float, margin: float
+) -> list[dict[str, Any]]:
+    """Add normalized returns, curves, the steps to ``threshold`` and to plateau."""
     out = []
     for row in rows:
         reference = plugins.get_env(row["env"]).reference
@@ -135,6 +163,10 @@ def normalize_rows(rows: list[dict[str, Any]], threshold: float) -> list[dict[st
                 "normalized_return": reference.normalize(row["mean_return"]),
                 "curve_normalized": curve,
                 "steps_to_threshold": reached[0] if reached else None,
+                "steps_to_plateau": steps_to_plateau(row["curve_env_steps"], curve, margin),
+                "curve_end": (
+                    float(_smoothed(curve)[-1]) if len(curve) >= 3 and None not in curve else None
+                ),
             }
         )
     return out
@@ -154,6 +186,7 @@ def summarize(rows: list[dict[str, Any]], out: Path, threshold: float) -> list[d
             group = [r for r in rows if r["env"] == env and r["learner"] == learner]
             norm = np.array([r["normalized_return"] for r in group])
             reached = [r["steps_to_threshold"] for r in group if r["steps_to_threshold"]]
+            plateaus = [r["steps_to_plateau"] for r in group if r["steps_to_plateau"]]
             summary.append(
                 {
                     "env": env,
@@ -170,6 +203,10 @@ def summarize(rows: list[dict[str, Any]], out: Path, threshold: float) -> list[d
                         f"{len(reached)}/{len(group)}" if learner in INTERACTIVE else ""
                     ),
                     "median_steps_to_threshold": int(np.median(reached)) if reached else "",
+                    "steps_to_plateau": "/".join(str(p) for p in plateaus),
+                    "curve_end": "/".join(
+                        f"{r['curve_end']:.2f}" for r in group if r["curve_end"] is not None
+                    ),
                     "fit_seconds_mean": round(float(np.mean([r["fit_seconds"] for r in group])), 1),
                 }
             )
@@ -275,7 +312,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{row['fit_seconds']:.0f} s",
                 flush=True,
             )
-    rows = normalize_rows([done[job_key(job)] for job in jobs], args.threshold)
+    rows = normalize_rows([done[job_key(job)] for job in jobs], args.threshold, args.plateau_margin)
     summary = summarize(rows, args.out, args.threshold)
     plot(rows, args.out, args.threshold)
     command = " ".join(sys.argv[1:] if argv is None else argv)
