@@ -5,10 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rment_plugin.crossfit import FitSettings, fold_of, heldout
+from rment_plugin.crossfit import (
+    FitSettings,
+    Tally,
+    fit_policy,
+    fold_of,
+    heldout,
+    heldout_log_likelihood,
+)
 from rment_plugin.data import StackedDemos
 from rment_plugin.trust import (
     TrustSettings,
+    _split,
     crossfit_trust,
     most_contradicted,
     split_starts,
@@ -73,6 +81,36 @@ def test_held_out_scores_come_from_fits_without_the_demonstration() -> None:
         own = data.demo == d
         expected = log_probs(theta, data.features[own])[np.arange(own.sum()), data.actions[own]]
         assert scores[d] == pytest.approx(expected.sum(), abs=1e-3)
+
+
+def test_the_feature_choice_score_is_the_held_out_likelihood_per_trusted_step() -> None:
+    from scipy.optimize import minimize
+
+    data = _demos([(EXPERT, np.zeros(2), 6, 30)], seed=2)
+    trusted = np.array([True] * 5 + [False])  # the last one is neither fitted nor scored
+    settings = FitSettings(folds=2, tol=1e-9)
+    score = heldout_log_likelihood(data, trusted, settings, seed=0)
+
+    def log_probs(theta, x):
+        z = x @ theta.reshape(3, 3)
+        return z - np.log(np.exp(z).sum(axis=1, keepdims=True))
+
+    folds = np.full(6, -1)
+    folds[:5] = fold_of(5, 2, seed=0)
+    total = 0.0
+    for k in range(2):
+        rows = (folds[data.demo] != k) & trusted[data.demo]
+        x, a = data.features[rows], data.actions[rows]
+
+        def loss(theta, x=x, a=a):
+            return -log_probs(theta, x)[np.arange(len(a)), a].mean() + 5e-4 * theta @ theta
+
+        theta = minimize(loss, np.zeros(9), method="BFGS", options={"gtol": 1e-9}).x
+        held = folds[data.demo] == k
+        total += log_probs(theta, data.features[held])[
+            np.arange(held.sum()), data.actions[held]
+        ].sum()
+    assert score == pytest.approx(total / 150, abs=1e-5)
 
 
 def test_length_rule_needs_evidence_in_total_not_a_lucky_average() -> None:
@@ -178,6 +216,48 @@ def test_the_em_starts_are_the_members_worst_explained_by_the_pooled_policy() ->
     assert order[0] == 5  # the adversary among the members is explained worst
 
 
+def test_a_held_out_gain_below_the_evidence_is_reported_without_the_larger_groups_folds() -> None:
+    data = _demos([(EXPERT, np.zeros(2), 8, 40)], seed=3)
+    trusted = np.ones(8, dtype=bool)
+    settings = TrustSettings(split_test="heldout")
+    pooled = heldout(data, trusted, settings.fit, seed=0).totals
+    group = np.isin(np.arange(8), [1, 4, 6])
+    own = heldout(data, group, settings.fit, seed=0).totals
+    gain = (own - pooled)[group].sum() / data.lengths[group].sum()
+    assert gain <= settings.split_evidence  # one expert's demonstrations: no evidence
+
+    tally = Tally()
+    evidence, kept = _split(data, trusted, group, pooled, settings, 0, tally)
+    assert evidence == pytest.approx(gain, abs=1e-12)
+    assert kept.tolist() == (~group).tolist()
+    assert tally.fits == 4  # the group's full fit and its 3 folds, none of the other 5
+    # Above the evidence needed the larger group's folds decide (its full fit and 5 folds).
+    lenient = TrustSettings(split_test="heldout", split_evidence=gain - 1.0)
+    tally = Tally()
+    _split(data, trusted, group, pooled, lenient, 0, tally)
+    assert tally.fits == 4 + 6
+
+
+def test_the_em_hands_on_its_last_fits_only_when_they_fit_the_groups_it_returns() -> None:
+    adversary = EXPERT[:, ::-1]
+    data = _demos([(EXPERT, np.zeros(2), 6, 40), (adversary, np.zeros(2), 3, 40)], 0)
+    members = np.ones(9, dtype=bool)
+    settings = FitSettings()
+    groups = two_groups(data, members, 7, settings)
+    assert groups.second.tolist() == [False] * 6 + [True] * 3
+    for group in (groups.second, members & ~groups.second):
+        cold = fit_policy(data, group, settings)  # from zeros, not warm-started
+        assert groups.fits[group.tobytes()].value == pytest.approx(cold.value, abs=1e-6)
+    # Stopped by the round limit, the EM has not fitted the groups it returns.
+    from rment_plugin import trust
+
+    limit, trust.MAX_ROUNDS = trust.MAX_ROUNDS, 1
+    try:
+        assert two_groups(data, members, 7, settings).fits == {}
+    finally:
+        trust.MAX_ROUNDS = limit
+
+
 def test_an_unknown_split_test_is_rejected() -> None:
     with pytest.raises(ValueError, match="split_test must be one of"):
         TrustSettings(split_test="bic")
@@ -247,7 +327,7 @@ def test_the_grid_worlds_adversary_in_its_own_corner_is_split_off() -> None:
     everyone = np.ones(data.n_demos, dtype=bool)
     worst = worst_explained(data, everyone, settings.fit)
     assert not bad[worst[:3]].any()
-    assert not np.array_equal(two_groups(data, everyone, int(worst[0]), settings.fit), bad)
+    assert not np.array_equal(two_groups(data, everyone, int(worst[0]), settings.fit).second, bad)
     assert bad[most_contradicted(data, everyone, settings.fit, seed=100)[:4]].all()
     result = crossfit_trust(data, settings, seed=100)
     np.testing.assert_array_equal(result.trusted, ~bad)

@@ -130,6 +130,7 @@ def heldout(
     *,
     seed: int,
     tally: Tally | None = None,
+    full: InnerFit | None = None,
 ) -> HeldOut:
     """Score every demonstration by a fit to trusted demonstrations outside its fold.
 
@@ -139,6 +140,8 @@ def heldout(
         settings: Fit settings (folds, L2, length rule).
         seed: Seed of the fold assignment.
         tally: Counts the fits, when given.
+        full: The fit to all trusted demonstrations when the caller has it
+            (it is fitted otherwise).
 
     Raises:
         ValueError: No demonstration is trusted.
@@ -147,7 +150,8 @@ def heldout(
     trusted = np.asarray(trusted, dtype=bool)
     if not trusted.any():
         raise ValueError("At least one demonstration must be trusted.")
-    full = fit_policy(data, trusted, settings, tally=tally)
+    if full is None:
+        full = fit_policy(data, trusted, settings, tally=tally)
     ll = settings.model.transition_log_likelihoods(data, full.params)
     members = np.flatnonzero(trusted)
     n_folds = min(settings.folds, len(members))
@@ -169,7 +173,29 @@ def heldout(
 def heldout_log_likelihood(
     data: StackedDemos, trusted: np.ndarray, settings: FitSettings, *, seed: int
 ) -> float:
-    """Total held-out log-likelihood per trusted transition (a feature map's score)."""
-    scores = heldout(data, trusted, settings, seed=seed).totals
+    """Total held-out log-likelihood per trusted transition (a feature map's score).
+
+    Only the trusted demonstrations are scored, so no fit to all of them is
+    needed; each fold's fit starts from the previous fold's (both estimate
+    the same policy), which converges in fewer iterations than a start from
+    zeros. A single trusted demonstration is scored at chance, as
+    :func:`heldout` scores it.
+    """
     trusted = np.asarray(trusted, dtype=bool)
-    return float(scores[trusted].sum() / data.lengths[trusted].sum())
+    if not trusted.any():
+        raise ValueError("At least one demonstration must be trusted.")
+    members = np.flatnonzero(trusted)
+    steps = data.lengths[trusted].sum()
+    n_folds = min(settings.folds, len(members))
+    if n_folds < 2:
+        return float(settings.model.chance(data))
+    folds = np.full(data.n_demos, -1)
+    folds[members] = fold_of(len(members), n_folds, seed)
+    total, start = 0.0, None
+    for k in range(n_folds):
+        held = folds == k
+        fit = fit_policy(data, trusted & ~held, settings, start=start)
+        start = fit.params
+        rows = held[data.demo]
+        total += float(settings.model.transition_log_likelihoods(data, fit.params)[rows].sum())
+    return total / steps

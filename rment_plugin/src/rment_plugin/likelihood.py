@@ -135,7 +135,8 @@ class WeightedMaxEnt:
         # Residual P − Y, weighted per transition, reusing the probabilities' buffer.
         probs *= (self._weights / norm)[:, None]
         probs.ravel()[self._taken] -= self._weights
-        grad = self._features.T @ probs + self.l2 * params
+        # (Pᵀ Φ)ᵀ reads the (n, K) features in one contiguous pass; Φᵀ P strides them.
+        grad = (probs.T @ self._features).T + self.l2 * params
         return value, grad.ravel()
 
     def solve(self, start: np.ndarray | None, *, tol: float, max_iter: int) -> InnerFit:

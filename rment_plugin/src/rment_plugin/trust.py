@@ -127,6 +127,9 @@ class Trust:
         split_gain: The largest split evidence over the EM starts tried, in
             nats per step on the smaller group (see
             ``TrustSettings.split_evidence``; ``nan`` when no split was tried).
+            A held-out gain at most ``split_evidence`` enters it without the
+            held-out test's condition on the total, which is checked only
+            where it can decide (:func:`_split`).
         split_dropped: Demonstrations dropped as the smaller coherent group.
         inner_fits: Policy fits over the whole rule.
         iterations: L-BFGS iterations over those fits.
@@ -217,6 +220,7 @@ def most_contradicted(
     *,
     seed: int,
     tally: Tally | None = None,
+    singles: dict[int, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Return the members, most contradicted per step by the others' single-demonstration policies.
 
@@ -229,7 +233,8 @@ def most_contradicted(
     the smaller group is contradicted by more of them. This finds a wrong
     group whose own states the pooled policy explains well (the grid world's
     adversary, in the upper-left corner nobody else visits), which
-    :func:`worst_explained` ranks last.
+    :func:`worst_explained` ranks last. ``singles``, when given, receives
+    each voter's (loose) single-demonstration fit, by demonstration.
     """
     chance = settings.model.chance(data)
     loose = dataclasses.replace(settings, tol=RANK_TOL, max_iter=RANK_MAX_ITER)
@@ -241,6 +246,8 @@ def most_contradicted(
         alone = np.zeros(data.n_demos, dtype=bool)
         alone[d] = True
         fit = fit_policy(data, alone, loose, tally=tally)
+        if singles is not None:
+            singles[int(d)] = fit.params
         below = data.lengths * chance - data.per_demo(
             settings.model.transition_log_likelihoods(data, fit.params)
         )
@@ -259,6 +266,7 @@ def split_starts(
     seed: int,
     tally: Tally | None = None,
     pooled: InnerFit | None = None,
+    singles: dict[int, np.ndarray] | None = None,
 ) -> list[np.ndarray]:
     """The EM's first second groups (sorted member indices), without repeats.
 
@@ -273,9 +281,11 @@ def split_starts(
     Measured on the grid world's adversary, development seeds 100-107, k =
     2-8: cells with an adversarial rollout kept 12 of 32 from the single
     starts, 6 from the prefixes, 4 from both. ``pooled`` is passed on to
-    :func:`worst_explained`.
+    :func:`worst_explained`, ``singles`` to :func:`most_contradicted`.
     """
-    contradicted = most_contradicted(data, members, settings, seed=seed, tally=tally)
+    contradicted = most_contradicted(
+        data, members, settings, seed=seed, tally=tally, singles=singles
+    )
     worst = worst_explained(data, members, settings, tally, pooled)
     half = max(1, int(members.sum()) // 2)
     groups = (
@@ -290,22 +300,40 @@ def split_starts(
     return list(starts.values())
 
 
+@dataclass(frozen=True)
+class Groups:
+    """The outcome of :func:`two_groups`.
+
+    Attributes:
+        second: Boolean mask ``(D,)`` of the second group.
+        fits: The EM's last policy fits by group (``mask.tobytes()``), when
+            they are fits to exactly the returned groups; empty otherwise.
+
+    """
+
+    second: np.ndarray
+    fits: dict[bytes, InnerFit]
+
+
 def two_groups(
     data: StackedDemos,
     members: np.ndarray,
     start: int | np.ndarray,
     settings: FitSettings,
     tally: Tally | None = None,
-) -> np.ndarray:
-    """Split ``members`` into two coherent groups by hard EM; returns the second group's mask.
+    warm: tuple[np.ndarray | None, np.ndarray | None] = (None, None),
+) -> Groups:
+    """Split ``members`` into two coherent groups by hard EM.
 
     The second group starts as the member(s) ``start``; each round every member
     goes to the group whose policy explains its actions better, and both
     policies are refitted (from the last round's), until the groups repeat.
+    ``warm`` holds parameters near the first round's fits of the rest and of
+    ``start`` (their minimizers are unique: a start changes only the cost).
     """
     group_b = np.zeros(data.n_demos, dtype=bool)
     group_b[start] = True
-    start_a = start_b = None
+    start_a, start_b = warm
     for _ in range(MAX_ROUNDS):
         group_a = members & ~group_b
         if not group_a.any() or not group_b.any():
@@ -321,9 +349,9 @@ def two_groups(
         prefers_b = data.per_demo(delta) > 0
         proposal = members & prefers_b
         if np.array_equal(proposal, group_b):
-            break
+            return Groups(group_b, {group_a.tobytes(): fit_a, group_b.tobytes(): fit_b})
         group_b = proposal
-    return group_b
+    return Groups(group_b, {})
 
 
 def _split(
@@ -334,13 +362,21 @@ def _split(
     settings: TrustSettings,
     seed: int,
     tally: Tally | None,
+    best: float = -np.inf,
+    fits: dict[bytes, InnerFit] | None = None,
 ) -> tuple[float, np.ndarray]:
     """The evidence of splitting the trusted demonstrations into ``group_b`` and the rest.
 
     Returns the evidence, in nats per step on the smaller group (``-inf``
     when one group is empty), by ``settings.split_test``, and the larger
     group; ``pooled`` holds the trusted demonstrations' held-out totals
-    under one policy.
+    under one policy. The held-out test's condition on the total needs the
+    larger group's folds, the most expensive fits here, and it is checked
+    only where it can decide: when the smaller group's gain is above both
+    ``best`` (the best split so far) and ``split_evidence``. A gain at most
+    ``split_evidence`` is returned unchecked (it is reported, never acted on).
+    ``fits`` are policy fits already made to either group, by mask bytes
+    (:class:`Groups`).
     """
     group_a = trusted & ~group_b
     if not group_a.any() or not group_b.any():
@@ -350,20 +386,18 @@ def _split(
         data.lengths[group_b].sum(),
     )
     kept, smaller = (group_a, group_b) if larger_a else (group_b, group_a)
-    evidence, kept_fit = -np.inf, None
-    if settings.split_test in ("heldout", "either") and _may_gain_held_out(
-        data, smaller, pooled, settings
-    ):
-        kept_scores = heldout(data, kept, settings.fit, seed=seed, tally=tally)
-        kept_fit = kept_scores.full  # the contradiction test's fit, not fitted twice
-        split = np.where(
-            smaller,
-            heldout(data, smaller, settings.fit, seed=seed, tally=tally).totals,
-            kept_scores.totals,
-        )
-        gain = split - pooled
-        if gain[trusted].sum() > 0:
-            evidence = float(gain[smaller].sum() / data.lengths[smaller].sum())
+    fits = fits or {}
+    evidence, kept_fit = -np.inf, fits.get(kept.tobytes())
+    if settings.split_test in ("heldout", "either"):
+        own = _own_heldout(data, smaller, settings.fit, seed, tally, fits.get(smaller.tobytes()))
+        gain = float((own - pooled)[smaller].sum() / data.lengths[smaller].sum())
+        if gain <= settings.split_evidence:
+            evidence = gain
+        elif gain > best:
+            kept_scores = heldout(data, kept, settings.fit, seed=seed, tally=tally, full=kept_fit)
+            kept_fit = kept_scores.full  # the contradiction test's fit, not fitted twice
+            if (np.where(smaller, own, kept_scores.totals) - pooled)[trusted].sum() > 0:
+                evidence = gain
     if settings.split_test in ("contradiction", "either"):
         if kept_fit is None:
             kept_fit = fit_policy(data, kept, settings.fit, tally=tally)
@@ -371,21 +405,24 @@ def _split(
     return evidence, kept
 
 
-def _may_gain_held_out(
-    data: StackedDemos, smaller: np.ndarray, pooled: np.ndarray, settings: TrustSettings
-) -> bool:
-    """Whether the held-out test could accept a split off ``smaller``, before fitting it.
+def _own_heldout(
+    data: StackedDemos,
+    group: np.ndarray,
+    settings: FitSettings,
+    seed: int,
+    tally: Tally | None,
+    full: InnerFit | None,
+) -> np.ndarray:
+    """Held-out totals of a group's members under fits to the group's other members.
 
-    A single demonstration held out from a group of its own is scored at
-    chance (there is nothing else to fit), so its gain over the pooled
-    held-out score is known without a fit; when it is no evidence the
-    test's fits are skipped (most EM starts on clean data end here).
+    A lone demonstration has nothing else to learn from and is scored at
+    chance (as :func:`rment_plugin.crossfit.heldout` scores it), without a fit:
+    most EM starts on clean data end with one demonstration apart. ``full``
+    is the group's fit when the caller has it.
     """
-    if smaller.sum() > 1:
-        return True
-    steps = data.lengths[smaller].sum()
-    gain = steps * settings.fit.model.chance(data) - pooled[smaller].sum()
-    return bool(gain / steps > settings.split_evidence)
+    if group.sum() > 1:
+        return heldout(data, group, settings, seed=seed, tally=tally, full=full).totals
+    return data.lengths * settings.model.chance(data)
 
 
 def _contradiction(
@@ -417,6 +454,7 @@ def crossfit_trust(data: StackedDemos, settings: TrustSettings, *, seed: int) ->
             pooled = heldout(data, trusted, settings.fit, seed=seed, tally=tally)
         best, kept = -np.inf, trusted
         tried: set[bytes] = set()
+        singles: dict[int, np.ndarray] = {}
         starts = split_starts(
             data,
             trusted,
@@ -425,13 +463,21 @@ def crossfit_trust(data: StackedDemos, settings: TrustSettings, *, seed: int) ->
             seed=seed,
             tally=tally,
             pooled=pooled.full,
+            singles=singles,
         )
         for start in starts:
-            group_b = two_groups(data, trusted, start, settings.fit, tally)
+            # The rest is nearly all the trusted (the pooled fit); a lone
+            # start was fitted alone by the ranking.
+            alone = singles.get(int(start[0])) if len(start) == 1 else None
+            warm = (pooled.full.params, alone)
+            groups = two_groups(data, trusted, start, settings.fit, tally, warm)
+            group_b = groups.second
             if group_b.tobytes() in tried:  # an earlier start's EM found this split
                 continue
             tried.update({group_b.tobytes(), (trusted & ~group_b).tobytes()})
-            evidence, group = _split(data, trusted, group_b, pooled.totals, settings, seed, tally)
+            evidence, group = _split(
+                data, trusted, group_b, pooled.totals, settings, seed, tally, best, groups.fits
+            )
             if evidence > best:
                 best, kept = evidence, group
         if np.isfinite(best):
