@@ -126,16 +126,21 @@ def steps_to_plateau(
     curve that plateaus at its first point has learned nothing). ``None``
     when the curve has fewer than ``window`` points or a missing one.
     """
-    if len(values) < window or any(v is None for v in values):
-        return None
     smoothed = _smoothed(values, window)
+    if smoothed is None:
+        return None
     away = np.flatnonzero(np.abs(smoothed - smoothed[-1]) > margin)
     first = 0 if len(away) == 0 else int(away[-1]) + 1
     return int(steps[first + window - 1])
 
 
-def _smoothed(values: list[float | None], window: int = 3) -> np.ndarray:
-    """Trailing mean of ``values`` over ``window`` points (``len - window + 1`` of them)."""
+def _smoothed(values: list[float | None], window: int = 3) -> np.ndarray | None:
+    """Trailing mean of ``values`` over ``window`` points (``len - window + 1`` of them).
+
+    ``None`` when there are fewer than ``window`` values or one is missing.
+    """
+    if len(values) < window or any(v is None for v in values):
+        return None
     return np.convolve(np.asarray(values, dtype=float), np.ones(window) / window, mode="valid")
 
 
@@ -164,9 +169,9 @@ def normalize_rows(
                 "curve_normalized": curve,
                 "steps_to_threshold": reached[0] if reached else None,
                 "steps_to_plateau": steps_to_plateau(row["curve_env_steps"], curve, margin),
-                "curve_end": (
-                    float(_smoothed(curve)[-1]) if len(curve) >= 3 and None not in curve else None
-                ),
+                "curve_end": None
+                if (smoothed := _smoothed(curve)) is None
+                else float(smoothed[-1]),
             }
         )
     return out

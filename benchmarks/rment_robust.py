@@ -114,20 +114,39 @@ def cells(args: argparse.Namespace) -> list[tuple[str, str, str, int, int]]:
     return out
 
 
-def run_cell(
-    section: str, env: str, corruption: str, k: int, seed: int, args, clean
-) -> dict[str, Any]:
+def fit_cell(
+    env: str, corruption: str, k: int, seed: int, options: dict[str, str], clean
+) -> tuple[Any, np.ndarray]:
+    """Fit RM-ENT to the cell's demonstrations; return the fit and the corrupted mask."""
     spec = plugins.get_env(env)
     if k:
         demos = plugins.make_corruption(corruption).apply(clean, spec, k, seed=seed)
         trajectories, bad = list(demos.trajectories), np.asarray(demos.corrupted, dtype=bool)
     else:
         trajectories, bad = list(clean.trajectories), np.zeros(N_CLEAN, dtype=bool)
-    options = dict(item.split("=", 1) for item in args.opt)
     result = plugins.make_learner("rment", options).fit(trajectories, spec.task(), seed=seed)
+    return result, bad
+
+
+def decisions(result, bad: np.ndarray) -> dict[str, Any]:
+    """What RM-ENT decided: the trusted mass, the feature map, corrupted kept, clean dropped."""
+    kept = result.weights > 0
+    return {
+        "M": result.diagnostics["M"],
+        "features": result.diagnostics.get("features"),
+        "corrupted_kept": int(np.sum(kept & bad)),
+        "clean_dropped": int(np.sum(~kept & ~bad)),
+    }
+
+
+def run_cell(
+    section: str, env: str, corruption: str, k: int, seed: int, args, clean
+) -> dict[str, Any]:
+    spec = plugins.get_env(env)
+    options = dict(item.split("=", 1) for item in args.opt)
+    result, bad = fit_cell(env, corruption, k, seed, options, clean)
     episodes = 100 if section == "rpil" else args.episodes
     evaluation = evaluate(result.policy, spec, episodes=episodes, seed=seed)
-    kept = result.weights > 0
     d = result.diagnostics
     return {
         "section": section,
@@ -136,10 +155,7 @@ def run_cell(
         "k": k,
         "seed": seed,
         "options": options,
-        "M": d["M"],
-        "features": d.get("features"),
-        "corrupted_kept": int(np.sum(kept & bad)),
-        "clean_dropped": int(np.sum(~kept & ~bad)),
+        **decisions(result, bad),
         "auroc": detection_metrics(result.weights, bad).auroc if bad.any() else None,
         "mean_return": evaluation.mean,
         "normalized_return": evaluation.normalized,

@@ -23,7 +23,7 @@ import functools
 import json
 from pathlib import Path
 
-import numpy as np
+from rment_robust import N_CLEAN, decisions, fit_cell
 
 from harness import plugins
 from harness.demos import generate
@@ -33,30 +33,8 @@ COMPARED = ("M", "features", "corrupted_kept", "clean_dropped")
 
 @functools.lru_cache(maxsize=1)
 def clean_demos(env: str, seed: int):
-    """The cell's 10 clean demonstrations (consecutive rows share them)."""
-    return generate(plugins.get_env(env), 10, seed=seed)
-
-
-def decisions(row: dict) -> tuple[dict, float]:
-    """Refit the cell of ``row``; return the compared decisions and the fit seconds."""
-    spec = plugins.get_env(row["env"])
-    clean = clean_demos(row["env"], row["seed"])
-    if row["corruption"] == "none":
-        demos, bad = clean, np.zeros(len(clean.trajectories), dtype=bool)
-    else:
-        corruption = plugins.make_corruption(row["corruption"])
-        demos = corruption.apply(clean, spec, row["k"], seed=row["seed"])
-        bad = np.asarray(demos.corrupted, dtype=bool)
-    learner = plugins.make_learner("rment", row["options"])
-    result = learner.fit(list(demos.trajectories), spec.task(), seed=row["seed"])
-    kept = np.asarray(result.weights) > 0
-    found = {
-        "M": result.diagnostics["M"],
-        "features": result.diagnostics["features"],
-        "corrupted_kept": int(np.sum(kept & bad)),
-        "clean_dropped": int(np.sum(~kept & ~bad)),
-    }
-    return found, result.fit_seconds
+    """The cell's clean demonstrations (consecutive rows share them)."""
+    return generate(plugins.get_env(env), N_CLEAN, seed=seed)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -69,8 +47,12 @@ def main(argv: list[str] | None = None) -> int:
     mine = [row for i, row in enumerate(rows) if i % args.parts == args.part]
     differ, before, after = 0, 0.0, 0.0
     for row in mine:
-        found, seconds = decisions(row)
-        before, after = before + row["fit_seconds"], after + seconds
+        clean = clean_demos(row["env"], row["seed"])
+        result, bad = fit_cell(
+            row["env"], row["corruption"], row["k"], row["seed"], row["options"], clean
+        )
+        found = decisions(result, bad)
+        before, after = before + row["fit_seconds"], after + result.fit_seconds
         changed = {k: (row[k], found[k]) for k in COMPARED if row[k] != found[k]}
         if changed:
             differ += 1

@@ -108,6 +108,27 @@ def fold_of(n_demos: int, n_folds: int, seed: int) -> np.ndarray:
     return folds
 
 
+def trusted_folds(trusted: np.ndarray, n_folds: int, seed: int) -> list[np.ndarray]:
+    """The held-out folds of the trusted demonstrations, as masks ``(D,)``.
+
+    Empty when fewer than 2 folds are possible (a single trusted
+    demonstration: nothing else to learn from).
+
+    Raises:
+        ValueError: No demonstration is trusted.
+
+    """
+    members = np.flatnonzero(trusted)
+    if len(members) == 0:
+        raise ValueError("At least one demonstration must be trusted.")
+    n_folds = min(n_folds, len(members))
+    if n_folds < 2:
+        return []
+    folds = np.full(len(trusted), -1)
+    folds[members] = fold_of(len(members), n_folds, seed)
+    return [folds == k for k in range(n_folds)]
+
+
 @dataclass(frozen=True)
 class HeldOut:
     """Held-out log-likelihoods of every demonstration.
@@ -148,23 +169,15 @@ def heldout(
 
     """
     trusted = np.asarray(trusted, dtype=bool)
-    if not trusted.any():
-        raise ValueError("At least one demonstration must be trusted.")
+    folds = trusted_folds(trusted, settings.folds, seed)
     if full is None:
         full = fit_policy(data, trusted, settings, tally=tally)
     ll = settings.model.transition_log_likelihoods(data, full.params)
-    members = np.flatnonzero(trusted)
-    n_folds = min(settings.folds, len(members))
-    if n_folds >= 2:
-        folds = np.full(data.n_demos, -1)
-        folds[members] = fold_of(len(members), n_folds, seed)
-        for k in range(n_folds):
-            held = folds == k
-            fit = fit_policy(data, trusted & ~held, settings, start=full.params, tally=tally)
-            rows = held[data.demo]
-            ll[rows] = settings.model.transition_log_likelihoods(data, fit.params)[rows]
-    else:
-        # A single trusted demonstration has no held-out fit: nothing else to learn from.
+    for held in folds:
+        fit = fit_policy(data, trusted & ~held, settings, start=full.params, tally=tally)
+        rows = held[data.demo]
+        ll[rows] = settings.model.transition_log_likelihoods(data, fit.params)[rows]
+    if not folds:  # a single trusted demonstration: scored at chance
         ll[trusted[data.demo]] = settings.model.chance(data)
     totals = data.per_demo(ll)
     return HeldOut(totals=totals, full=full)
@@ -182,20 +195,13 @@ def heldout_log_likelihood(
     :func:`heldout` scores it.
     """
     trusted = np.asarray(trusted, dtype=bool)
-    if not trusted.any():
-        raise ValueError("At least one demonstration must be trusted.")
-    members = np.flatnonzero(trusted)
-    steps = data.lengths[trusted].sum()
-    n_folds = min(settings.folds, len(members))
-    if n_folds < 2:
+    folds = trusted_folds(trusted, settings.folds, seed)
+    if not folds:
         return float(settings.model.chance(data))
-    folds = np.full(data.n_demos, -1)
-    folds[members] = fold_of(len(members), n_folds, seed)
     total, start = 0.0, None
-    for k in range(n_folds):
-        held = folds == k
+    for held in folds:
         fit = fit_policy(data, trusted & ~held, settings, start=start)
         start = fit.params
         rows = held[data.demo]
         total += float(settings.model.transition_log_likelihoods(data, fit.params)[rows].sum())
-    return total / steps
+    return total / float(data.lengths[trusted].sum())
