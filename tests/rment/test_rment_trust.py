@@ -334,6 +334,36 @@ def test_the_grid_worlds_adversary_in_its_own_corner_is_split_off() -> None:
     assert result.split_dropped == 4
 
 
+def test_the_grid_worlds_adversary_kept_in_part_from_small_starts_is_dropped_whole() -> None:
+    # Development seed 103, 8 adversarial rollouts among 18: the ranking puts
+    # all 8 first, but the EM started from 1, 2 or 4 of them stops with part
+    # of the group (the clean policy, fitted to the rest of it, has memorized
+    # their states). Only the prefix of 8, below half of 18, separates them;
+    # rment-plugin 0.3.x stopped its prefixes at 4 and kept 8 of them.
+    from harness import plugins
+    from harness.demos import generate
+    from rment_plugin.data import stack_demos, stack_observations
+    from rment_plugin.learner import RMENTOptions, _candidate_maps
+
+    spec = plugins.get_env("gridworld")
+    clean = generate(spec, 10, seed=103)
+    demos = plugins.make_corruption("structured-adversary").apply(clean, spec, 8, seed=103)
+    trajectories, bad = list(demos.trajectories), np.asarray(demos.corrupted, dtype=bool)
+    options = RMENTOptions()
+    trust_map = next(iter(_candidate_maps(spec.task(), options).values()))
+    data = stack_demos(trajectories, trust_map.fit(stack_observations(trajectories)), 4)
+    settings = options.trust_settings()
+    everyone = np.ones(data.n_demos, dtype=bool)
+    contradicted = most_contradicted(data, everyone, settings.fit, seed=103)
+    assert bad[contradicted[:8]].all()
+    for size in (1, 2, 4):
+        second = two_groups(data, everyone, contradicted[:size], settings.fit).second
+        assert 0 < (second & bad).sum() < 8
+    result = crossfit_trust(data, settings, seed=103)
+    np.testing.assert_array_equal(result.trusted, ~bad)
+    assert result.split_dropped == 8
+
+
 def test_the_split_starts_are_contradicted_singles_and_prefixes_then_worst_explained() -> None:
     adversary = EXPERT[:, ::-1]
     data = _demos([(EXPERT, np.zeros(2), 9, 30), (adversary, np.array([1.0, 1.0]), 3, 30)], 4)
@@ -348,9 +378,23 @@ def test_the_split_starts_are_contradicted_singles_and_prefixes_then_worst_expla
             expected.append(sorted(group))
     starts = split_starts(data, members, FitSettings(), 3, seed=0)
     assert [start.tolist() for start in starts] == expected
-    # Prefixes stop at half the members: 4 members allow prefixes of 1 and 2 only.
+    # Every prefix is strictly smaller than half the members (the largest
+    # group the rule may drop): 4 members allow a prefix of 1 only.
     few = split_starts(data, np.arange(12) < 4, FitSettings(), 3, seed=0)
-    assert max(len(start) for start in few) == 2
+    assert max(len(start) for start in few) == 1
+
+
+@pytest.mark.parametrize(("n_members", "largest"), [(16, 4), (17, 8), (40, 8)])
+def test_the_prefixes_grow_to_the_largest_power_of_two_below_half_and_at_most_8(
+    n_members: int, largest: int
+) -> None:
+    adversary = EXPERT[:, ::-1]
+    data = _demos([(EXPERT, np.zeros(2), 30, 10), (adversary, np.array([1.0, 1.0]), 10, 10)], 6)
+    members = np.arange(data.n_demos) < n_members
+    contradicted = most_contradicted(data, members, FitSettings(), seed=0)
+    starts = split_starts(data, members, FitSettings(), 3, seed=0)
+    assert max(len(start) for start in starts) == largest
+    assert np.sort(contradicted[:largest]).tolist() in [start.tolist() for start in starts]
 
 
 def test_at_most_rank_voters_single_demonstration_policies_are_fitted() -> None:

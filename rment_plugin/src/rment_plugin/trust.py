@@ -76,6 +76,12 @@ RANK_TOL, RANK_MAX_ITER = 1e-4, 100
 #: time grow with the number of demonstrations times the transitions.
 RANK_VOTERS = 32
 
+#: Largest prefix of the contradicted ranking that starts the EM
+#: (:func:`split_starts`): a fixed number of starts keeps the fit time linear
+#: in the data. 8 is the largest wrong group of the development cells (10
+#: clean + 8 adversarial rollouts) that only a start of all of it separates.
+LARGEST_PREFIX = 8
+
 #: How a two-group split is accepted (module docstring).
 SPLIT_TESTS = ("either", "contradiction", "heldout")
 
@@ -272,25 +278,31 @@ def split_starts(
 
     From :func:`most_contradicted`, which finds wrong groups in states of
     their own: each of its first ``n_starts`` members alone, then its first
-    1, 2, 4, ... members together (``n_starts`` prefixes, each at most half
-    the members); from :func:`worst_explained`, which finds wrong groups in
-    the expert's states, each of its first ``n_starts`` alone. The prefixes
-    because the EM started from one wrong demonstration often stops with
-    part of its group (the larger group's policy, fitted to the rest of it,
-    has memorized their states), and which part differs with the start.
-    Measured on the grid world's adversary, development seeds 100-107, k =
-    2-8: cells with an adversarial rollout kept 12 of 32 from the single
-    starts, 6 from the prefixes, 4 from both. ``pooled`` is passed on to
+    1, 2, 4, ... members together (up to :data:`LARGEST_PREFIX`, each strictly
+    smaller than half the members, the largest group the rule may drop); from
+    :func:`worst_explained`, which finds wrong groups in the expert's states,
+    each of its first ``n_starts`` alone. The prefixes because the EM started
+    from one wrong demonstration often stops with part of its group (the
+    larger group's policy, fitted to the rest of it, has memorized their
+    states), and which part differs with the start. Measured on the grid
+    world's adversary, development seeds 100-107, k = 2-8: cells with an
+    adversarial rollout kept 12 of 32 from the single starts, 6 from the
+    prefixes 1, 2, 4, 4 from both; with the prefix of 8 as well (k = 8, 18
+    trusted), 5 of 100 adversarial rollouts kept on seeds 103-107 instead of
+    18 (benchmarks/results/rment-dev-choices). ``pooled`` is passed on to
     :func:`worst_explained`, ``singles`` to :func:`most_contradicted`.
     """
     contradicted = most_contradicted(
         data, members, settings, seed=seed, tally=tally, singles=singles
     )
     worst = worst_explained(data, members, settings, tally, pooled)
-    half = max(1, int(members.sum()) // 2)
     groups = (
         [contradicted[i : i + 1] for i in range(n_starts)]
-        + [contradicted[: 2**i] for i in range(n_starts) if 2**i <= half]
+        + [
+            contradicted[: 2**i]
+            for i in range(LARGEST_PREFIX.bit_length())
+            if 2 ** (i + 1) < int(members.sum())
+        ]
         + [worst[i : i + 1] for i in range(n_starts)]
     )
     starts: dict[tuple[int, ...], np.ndarray] = {}
