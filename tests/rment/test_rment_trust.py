@@ -305,25 +305,34 @@ def test_most_contradicted_sums_the_single_demonstration_policies_shortfall() ->
     assert order[0] == 5  # the adversary among the members is contradicted most
 
 
-def test_the_grid_worlds_adversary_in_its_own_corner_is_split_off() -> None:
-    # The permuted expert walks up the left wall into a corner the expert never
-    # visits, where the pooled policy (trained there by it alone) explains it
-    # well: the members explained worst are clean, and the EM started from
-    # them never separates the adversary. The clean demonstrations' own
-    # policies contradict it in the states they share, so it is ranked first.
+def _grid_adversary(seed: int, k: int) -> tuple[StackedDemos, np.ndarray, TrustSettings]:
+    """The grid world's 10 clean + ``k`` structured-adversary demonstrations, as RM-ENT stacks them.
+
+    Returns the data on the trust rule's feature map, the corrupted mask and
+    RM-ENT's default trust settings.
+    """
     from harness import plugins
     from harness.demos import generate
     from rment_plugin.data import stack_demos, stack_observations
     from rment_plugin.learner import RMENTOptions, _candidate_maps
 
     spec = plugins.get_env("gridworld")
-    clean = generate(spec, 10, seed=100)
-    demos = plugins.make_corruption("structured-adversary").apply(clean, spec, 4, seed=100)
+    clean = generate(spec, 10, seed=seed)
+    demos = plugins.make_corruption("structured-adversary").apply(clean, spec, k, seed=seed)
     trajectories, bad = list(demos.trajectories), np.asarray(demos.corrupted, dtype=bool)
     options = RMENTOptions()
     trust_map = next(iter(_candidate_maps(spec.task(), options).values()))
     data = stack_demos(trajectories, trust_map.fit(stack_observations(trajectories)), 4)
-    settings = options.trust_settings()
+    return data, bad, options.trust_settings()
+
+
+def test_the_grid_worlds_adversary_in_its_own_corner_is_split_off() -> None:
+    # The permuted expert walks up the left wall into a corner the expert never
+    # visits, where the pooled policy (trained there by it alone) explains it
+    # well: the members explained worst are clean, and the EM started from
+    # them never separates the adversary. The clean demonstrations' own
+    # policies contradict it in the states they share, so it is ranked first.
+    data, bad, settings = _grid_adversary(100, 4)
     everyone = np.ones(data.n_demos, dtype=bool)
     worst = worst_explained(data, everyone, settings.fit)
     assert not bad[worst[:3]].any()
@@ -340,19 +349,7 @@ def test_the_grid_worlds_adversary_kept_in_part_from_small_starts_is_dropped_who
     # of the group (the clean policy, fitted to the rest of it, has memorized
     # their states). Only the prefix of 8, below half of 18, separates them;
     # rment-plugin 0.3.x stopped its prefixes at 4 and kept 8 of them.
-    from harness import plugins
-    from harness.demos import generate
-    from rment_plugin.data import stack_demos, stack_observations
-    from rment_plugin.learner import RMENTOptions, _candidate_maps
-
-    spec = plugins.get_env("gridworld")
-    clean = generate(spec, 10, seed=103)
-    demos = plugins.make_corruption("structured-adversary").apply(clean, spec, 8, seed=103)
-    trajectories, bad = list(demos.trajectories), np.asarray(demos.corrupted, dtype=bool)
-    options = RMENTOptions()
-    trust_map = next(iter(_candidate_maps(spec.task(), options).values()))
-    data = stack_demos(trajectories, trust_map.fit(stack_observations(trajectories)), 4)
-    settings = options.trust_settings()
+    data, bad, settings = _grid_adversary(103, 8)
     everyone = np.ones(data.n_demos, dtype=bool)
     contradicted = most_contradicted(data, everyone, settings.fit, seed=103)
     assert bad[contradicted[:8]].all()
