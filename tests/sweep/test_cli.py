@@ -66,12 +66,19 @@ def live_members(group: int) -> list[int]:
     return members
 
 
+def _as_in_a_terminal() -> None:
+    # A shell starts background commands with Ctrl-C ignored, and the sweep
+    # keeps ignoring it then (by design); a job typed in a terminal has it.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(args, log):
     return subprocess.Popen(
         [sys.executable, "-c", RUN, *args],
         stdout=log,
         stderr=subprocess.STDOUT,
         start_new_session=True,  # its own process group, like a job in a terminal
+        preexec_fn=_as_in_a_terminal,
     )
 
 
