@@ -35,7 +35,13 @@ sleep = 0.2
 learner = "sweep-fake"
 sleep = 0.25
 """
-RUN = "import sys; from harness.cli import main; sys.exit(main())"
+# A shell starts background commands with Ctrl-C ignored, and the sweep then
+# keeps ignoring it (by design); the sweeps here get it back, as a job typed
+# in a terminal has it, so the tests mean the same from any shell.
+RUN = (
+    "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+    "from harness.cli import main; sys.exit(main())"
+)
 
 
 def numbers(rows):
@@ -66,19 +72,12 @@ def live_members(group: int) -> list[int]:
     return members
 
 
-def _as_in_a_terminal() -> None:
-    # A shell starts background commands with Ctrl-C ignored, and the sweep
-    # keeps ignoring it then (by design); a job typed in a terminal has it.
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
-def start(args, log):
+def start(args, log, script=RUN):
     return subprocess.Popen(
-        [sys.executable, "-c", RUN, *args],
+        [sys.executable, "-c", script, *args],
         stdout=log,
         stderr=subprocess.STDOUT,
         start_new_session=True,  # its own process group, like a job in a terminal
-        preexec_fn=_as_in_a_terminal,
     )
 
 
@@ -131,6 +130,21 @@ def test_interrupt_then_sigkill_then_resume_runs_every_job_once(tmp_path):
     assert sorted(r["job_key"] for r in rows) == sorted(j.key for j in jobs)
     assert all(r["status"] == "ok" for r in rows)
     assert numbers(rows) == numbers(run_job(job) for job in jobs)
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find orphaned workers")
+def test_a_sweep_started_with_ctrl_c_ignored_keeps_ignoring_it(tmp_path):
+    # As `nohup` or `cmd &` in a script start it: Ctrl-C at the terminal is
+    # not meant for it, so the whole sweep still runs.
+    suite, store, log_path = tmp_path / "s.toml", tmp_path / "s.sqlite", tmp_path / "log"
+    suite.write_text(SUITE)
+    args = ["run", "--suite", str(suite), "--store", str(store), "--workers", "2", "--no-progress"]
+    ignoring = RUN.replace("signal.default_int_handler", "signal.SIG_IGN")
+    with log_path.open("w") as log:
+        process = start(args, log, ignoring)
+        assert stop_when(process, store, 4, signal.SIGINT) == 0
+    assert stored(store) == len(load_suite(suite).jobs())
+    assert "interrupted" not in log_path.read_text()
 
 
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find orphaned workers")
