@@ -108,6 +108,31 @@ def _validate(connection: sqlite3.Connection, path: Path) -> bool:
     return True
 
 
+def _check_replaceable(path: Path) -> None:
+    """Refuse to replace ``path`` unless it is a results store that no sweep is writing.
+
+    It is read as an immutable file, so the check leaves no ``-shm`` beside it.
+    """
+    lock_path = path.with_name(path.name + ".lock")
+    if lock_path.exists():
+        with lock_path.open("r") as lock:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise StoreLockedError(
+                    f"{path} is being written by a sweep; a copy cannot replace it. "
+                    f"Name another --out file."
+                ) from None
+    _check_header(path)
+    connection = sqlite3.connect(f"file:{path.resolve()}?mode=ro&immutable=1", uri=True)
+    try:
+        is_store = _validate(connection, path)
+    finally:
+        connection.close()
+    if not is_store:
+        raise _corrupted_error(path, "it is an empty database")
+
+
 def _decode(row: dict[str, Any]) -> dict[str, Any]:
     return {k: json.loads(v) if k in JSON_COLUMNS and v is not None else v for k, v in row.items()}
 
@@ -343,6 +368,50 @@ class ResultsStore:
                 os.unlink(tmp)
             raise
         return len(rows)
+
+    def copy_to(self, out: str | Path) -> int:
+        """Copy the store to ``out`` (atomically), consistent even while a sweep writes it.
+
+        SQLite's online backup copies one committed state; the copy is in
+        rollback-journal mode, so it reads on a medium where no ``-wal`` or
+        ``-shm`` file can be made (a read-only checkout). An existing ``out``
+        is replaced only when it is a results store itself that no sweep is
+        writing (a snapshot refreshed). Returns the number of rows copied.
+
+        Raises:
+            StoreError: ``out`` is this store, a store a sweep is writing, or
+                an existing file that is not a store (left untouched).
+
+        """
+        assert self._connection is not None
+        out = Path(out)
+        if out.is_dir():
+            raise IsADirectoryError(f"--out {out} is a directory; name the copy's file.")
+        if out.exists():
+            if out.resolve() == self.path.resolve():
+                raise StoreError(f"--out {out} is the store being copied; name another file.")
+            _check_replaceable(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
+        os.close(fd)
+        try:
+            copy = sqlite3.connect(tmp, isolation_level=None)
+            try:
+                self._connection.backup(copy)
+                copy.execute("PRAGMA journal_mode=DELETE")
+                count = copy.execute("SELECT count(*) FROM results").fetchone()[0]
+            finally:
+                copy.close()
+            os.replace(tmp, out)
+        except BaseException:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+            raise
+        # The replaced store's own WAL files: SQLite would replay them into the copy.
+        for suffix in ("-wal", "-shm"):
+            with contextlib.suppress(FileNotFoundError):
+                out.with_name(out.name + suffix).unlink()
+        return int(count)
 
 
 def read_rows(path: str | Path, *, decode: bool = True) -> list[dict[str, Any]]:

@@ -9,6 +9,7 @@ import sys
 
 import pytest
 
+from harness.cli import main
 from harness.sweep.jobs import Job
 from harness.sweep.row import COLUMN_NAMES, DOCUMENTED_COLUMNS, failed_row, now, to_json
 from harness.sweep.store import (
@@ -75,6 +76,42 @@ def test_export_writes_every_column(tmp_path):
     by_seed = {r["seed"]: r for r in rows}
     assert by_seed["1"]["traceback"].endswith("ValueError: x")
     assert json.loads(by_seed["0"]["versions"])["harness"] == "0.1.0"
+
+
+def test_a_copy_taken_while_the_sweep_writes_holds_its_rows_and_needs_no_wal(tmp_path):
+    path, out = tmp_path / "live.sqlite", tmp_path / "snap" / "copy.sqlite"
+    with ResultsStore.open(path, write=True) as writer:
+        writer.write(ok_row(0))
+        writer.write(ok_row(1))
+        with ResultsStore.open(path) as reader:
+            assert reader.copy_to(out) == 2
+        assert read_rows(out) == read_rows(path)
+        writer.write(ok_row(2))
+        # The committed snapshot is refreshed in place: an older copy is a store.
+        assert main(["results", "copy", "--store", str(path), "--out", str(out)]) == 0
+    assert [r["seed"] for r in read_rows(out)] == [0, 1, 2]
+    with sqlite3.connect(out) as c:
+        assert c.execute("PRAGMA journal_mode").fetchone() == ("delete",)
+    assert sorted(p.name for p in out.parent.iterdir()) == ["copy.sqlite"]
+
+
+def test_a_copy_never_replaces_a_file_that_is_not_a_store(tmp_path, capsys):
+    path, notes = tmp_path / "live.sqlite", tmp_path / "notes.txt"
+    with ResultsStore.open(path, write=True) as writer:
+        writer.write(ok_row(0))
+    notes.write_text("my thesis notes\n")
+    assert main(["results", "copy", "--store", str(path), "--out", str(notes)]) == 2
+    assert f"{notes} is not a SQLite database" in capsys.readouterr().err
+    assert notes.read_text() == "my thesis notes\n"
+    assert main(["results", "copy", "--store", str(path), "--out", str(path)]) == 2
+    assert "is the store being copied" in capsys.readouterr().err
+    live = tmp_path / "other.sqlite"
+    with ResultsStore.open(live, write=True) as other:
+        other.write(ok_row(5))
+        assert main(["results", "copy", "--store", str(path), "--out", str(live)]) == 2
+        assert "is being written by a sweep" in capsys.readouterr().err
+    assert [r["seed"] for r in read_rows(live)] == [5]
+    assert [r["seed"] for r in read_rows(path)] == [0]
 
 
 def test_a_file_that_is_not_sqlite_is_refused_and_untouched(tmp_path):

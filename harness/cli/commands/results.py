@@ -1,4 +1,4 @@
-"""``harness results``: read a results store (export its rows to CSV, summarize it)."""
+"""``harness results``: read a results store (export its rows to CSV, copy it, summarize it)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import argparse
 from collections import Counter
 from pathlib import Path
 
-HELP = "Export or summarize the rows of a results store."
+HELP = "Export, copy or summarize the rows of a results store."
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -15,6 +15,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     export = sub.add_parser("export", help="write every row to a CSV file")
     export.add_argument("--store", type=Path, required=True, help="the results store")
     export.add_argument("--out", type=Path, required=True, help="the CSV file to write")
+    copy = sub.add_parser(
+        "copy", help="copy the store, consistently even while a sweep writes it (a snapshot)"
+    )
+    copy.add_argument("--store", type=Path, required=True, help="the results store")
+    copy.add_argument(
+        "--out", type=Path, required=True, help="the copy (replaced only if it is a store)"
+    )
     summary = sub.add_parser("summary", help="count the jobs by suite, env, learner and status")
     summary.add_argument("--store", type=Path, required=True, help="the results store")
 
@@ -45,6 +52,9 @@ def run(args: argparse.Namespace) -> int:
                 raise IsADirectoryError(f"--out {args.out} is a directory; name the CSV file.")
             count = store.export_csv(args.out)
             print(f"Wrote {count} rows of {args.store} to {args.out}.")
+        elif args.action == "copy":
+            count = store.copy_to(args.out)
+            print(f"Copied {count} rows of {args.store} to {args.out}.")
         else:
             _summary(store.rows())
     return 0
