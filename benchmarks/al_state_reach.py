@@ -24,6 +24,7 @@ import numpy as np
 
 from harness import plugins
 from harness.demos import generate
+from harness.learners.policies import Standardization
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -60,7 +61,9 @@ def reach(env: str, learner: str, seed: int, env_steps: int, episodes: int) -> d
     spec = plugins.get_env(env)
     clean = generate(spec, 10, seed=seed)
     expert = np.concatenate([np.asarray(t.obs, dtype=np.float64) for t in clean.trajectories])
-    mean, std = expert.mean(axis=0), np.where(expert.std(axis=0) < 1e-8, 1.0, expert.std(axis=0))
+    # The statistics Ho et al.'s cost standardizes with (harness.learners.linear_cost).
+    scale = Standardization.fit(expert, spec.spaces[0])
+    mean, std = scale.mean, scale.std
     options = {"min_iterations": "20"} if learner in ("fem", "gtal") else {}
     result = plugins.make_learner(learner, options).fit(
         list(clean.trajectories), spec.task(env_step_budget=env_steps), seed=seed

@@ -133,6 +133,21 @@ def _check_replaceable(path: Path) -> None:
         raise _corrupted_error(path, "it is an empty database")
 
 
+@contextlib.contextmanager
+def _replacing(out: Path) -> Iterator[str]:
+    """Yield a temporary file beside ``out`` that replaces it atomically on success."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
+    os.close(fd)
+    try:
+        yield tmp
+        os.replace(tmp, out)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
 def _decode(row: dict[str, Any]) -> dict[str, Any]:
     return {k: json.loads(v) if k in JSON_COLUMNS and v is not None else v for k, v in row.items()}
 
@@ -355,18 +370,9 @@ class ResultsStore:
         The canonical CSV of :func:`harness.sweep.row.rows_csv`: JSON columns stay
         JSON text, missing values are empty cells, rows are sorted by ``job_key``.
         """
-        out = Path(out)
         rows = self.rows()
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
-        try:
-            with os.fdopen(fd, "w", newline="") as f:
-                f.write(rows_csv(rows))
-            os.replace(tmp, out)
-        except BaseException:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp)
-            raise
+        with _replacing(Path(out)) as tmp, open(tmp, "w", newline="") as f:
+            f.write(rows_csv(rows))
         return len(rows)
 
     def copy_to(self, out: str | Path) -> int:
@@ -391,10 +397,7 @@ class ResultsStore:
             if out.resolve() == self.path.resolve():
                 raise StoreError(f"--out {out} is the store being copied; name another file.")
             _check_replaceable(out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
-        os.close(fd)
-        try:
+        with _replacing(out) as tmp:
             copy = sqlite3.connect(tmp, isolation_level=None)
             try:
                 self._connection.backup(copy)
@@ -402,11 +405,6 @@ class ResultsStore:
                 count = copy.execute("SELECT count(*) FROM results").fetchone()[0]
             finally:
                 copy.close()
-            os.replace(tmp, out)
-        except BaseException:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp)
-            raise
         # The replaced store's own WAL files: SQLite would replay them into the copy.
         for suffix in ("-wal", "-shm"):
             with contextlib.suppress(FileNotFoundError):
