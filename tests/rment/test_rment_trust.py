@@ -17,6 +17,7 @@ from rment_plugin.data import StackedDemos
 from rment_plugin.trust import (
     TrustSettings,
     _split,
+    beats_chance,
     crossfit_trust,
     most_contradicted,
     split_starts,
@@ -147,6 +148,37 @@ def test_a_coherent_minority_is_split_off_and_dropped() -> None:
     split = crossfit_trust(data, TrustSettings(split=True), seed=0)
     assert split.trusted.tolist() == [True] * 6 + [False] * 3
     assert split.split_dropped == 3 and split.split_gain > TrustSettings().split_evidence
+
+
+def _rescaled(data: StackedDemos, scale: np.ndarray) -> StackedDemos:
+    """``data`` with each demonstration's states (not the constant) times ``scale[d]``."""
+    features = data.features.copy()
+    features[:, :2] *= scale[data.demo][:, None]
+    return StackedDemos(features, data.actions, data.demo, data.lengths, data.n_actions)
+
+
+def test_a_wide_minority_that_holds_the_pooled_policy_is_dropped_not_the_majority() -> None:
+    # Ten expert demonstrations in states 0.1 wide (a sharp policy there) and
+    # two of the opposite policy spread 30 times wider: the wide pair holds
+    # the pooled fit, which predicts the ten at chance, so the chance test
+    # alone keeps the pair. The ten, scored on their own, vouch for each other.
+    data = _demos([(EXPERT, np.zeros(2), 10, 40), (-EXPERT, np.zeros(2), 2, 40)], seed=0)
+    data = _rescaled(data, np.array([0.1] * 10 + [3.0] * 2))
+    everyone = np.ones(12, dtype=bool)
+    alone, *_ = beats_chance(data, everyone, TrustSettings(), seed=0)
+    assert alone.tolist() == [False] * 10 + [True] * 2
+    result = crossfit_trust(data, TrustSettings(), seed=0)
+    assert result.trusted.tolist() == [True] * 10 + [False] * 2
+    assert (result.gains[:10] > 0.0).all()
+
+
+def test_a_dropped_majority_of_random_labels_stays_dropped() -> None:
+    # Four expert demonstrations and six of uniformly random actions in the
+    # same states: the six are the dropped majority, and alone they predict
+    # each other no better than chance, so the four stay the trusted group.
+    data = _demos([(EXPERT, np.zeros(2), 4, 40), (np.zeros((3, 3)), np.zeros(2), 6, 40)], seed=0)
+    result = crossfit_trust(data, TrustSettings(), seed=0)
+    assert result.trusted.tolist() == [True] * 4 + [False] * 6
 
 
 def test_a_wrong_pair_the_held_out_test_keeps_is_split_off_by_contradiction() -> None:

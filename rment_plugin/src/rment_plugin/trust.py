@@ -36,6 +36,18 @@ Two assumptions, both stated to the user:
    below chance (MountainCar's). A wrong group that is at least
    half of the data cannot be told from the expert by likelihood.
 
+   The same assumption guards the chance test itself. A few wrong
+   demonstrations spread over states far wider than the expert's can hold
+   the pooled policy (their states weigh most in a log-linear fit) and
+   push the expert's demonstrations to chance, so that the test keeps the
+   few and drops the many (fixed-horizon CartPole's structured adversary:
+   its pole is 2 rad from upright on average, the expert's within 0.03 rad,
+   and 2 such rollouts beside 10 clean ones were all it kept). So when the
+   test drops more demonstrations than it keeps, the dropped ones are tested
+   again on their own, and if more of them beat chance than it kept, they
+   are the trusted set instead. Random labels and rollouts fail that test on their own too,
+   so a majority of them stays dropped.
+
 The length rule (``length = "total"``, the default): every trusted
 transition weighs the same in the fits (a short demonstration counts for its
 few steps only), and a demonstration is trusted when its held-out
@@ -460,6 +472,16 @@ def crossfit_trust(data: StackedDemos, settings: TrustSettings, *, seed: int) ->
     trusted, gains, rounds, pooled = beats_chance(
         data, np.ones(data.n_demos, dtype=bool), settings, seed=seed, tally=tally
     )
+    if (~trusted).sum() > trusted.sum():
+        # A few demonstrations far from the others' states can dominate the
+        # pooled fit (high leverage) and push the rest to chance; if the
+        # dropped majority vouches for itself, it is the larger coherent group.
+        alone, alone_gains, more, alone_pooled = beats_chance(
+            data, ~trusted, settings, seed=seed, tally=tally
+        )
+        rounds += more
+        if alone.sum() > trusted.sum():
+            trusted, gains, pooled = alone, alone_gains, alone_pooled
     split_gain, dropped = float("nan"), 0
     if settings.split and trusted.sum() >= 3:
         if pooled is None:  # the last round of the chance test scored another set
