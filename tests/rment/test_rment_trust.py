@@ -165,8 +165,8 @@ def test_a_wide_minority_that_holds_the_pooled_policy_is_dropped_not_the_majorit
     data = _demos([(EXPERT, np.zeros(2), 10, 40), (-EXPERT, np.zeros(2), 2, 40)], seed=0)
     data = _rescaled(data, np.array([0.1] * 10 + [3.0] * 2))
     everyone = np.ones(12, dtype=bool)
-    alone, *_ = beats_chance(data, everyone, TrustSettings(), seed=0)
-    assert alone.tolist() == [False] * 10 + [True] * 2
+    chance_test_alone, *_ = beats_chance(data, everyone, TrustSettings(), seed=0)
+    assert chance_test_alone.tolist() == [False] * 10 + [True] * 2
     result = crossfit_trust(data, TrustSettings(), seed=0)
     assert result.trusted.tolist() == [True] * 10 + [False] * 2
     assert (result.gains[:10] > 0.0).all()

@@ -45,8 +45,8 @@ Two assumptions, both stated to the user:
    and 2 such rollouts beside 10 clean ones were all it kept). So when the
    test drops more demonstrations than it keeps, the dropped ones are tested
    again on their own, and if more of them beat chance than it kept, they
-   are the trusted set instead. Random labels and rollouts fail that test on their own too,
-   so a majority of them stays dropped.
+   are the trusted set instead. Random labels and rollouts fail that test
+   on their own too, so a majority of them stays dropped.
 
 The length rule (``length = "total"``, the default): every trusted
 transition weighs the same in the fits (a short demonstration counts for its
