@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from imitation.data.rollout import flatten_trajectories
 
 from harness import plugins
 from harness.demos import generate
@@ -38,8 +39,8 @@ def main(argv: list[str] | None = None) -> int:
     for seed in args.seeds:
         clean = generate(spec, 10, seed=seed)
         demos = list(clean.trajectories)
-        obs = np.concatenate([np.asarray(t.obs[:-1]) for t in demos])
-        acts = np.concatenate([np.asarray(t.acts) for t in demos])
+        pairs = flatten_trajectories(demos)
+        obs, acts = pairs.obs, pairs.acts
         ileed = plugins.make_learner("ileed").fit(demos, spec.task(), seed=seed)
         bc = plugins.make_learner("bc").fit(demos, spec.task(), seed=seed)
         w = ileed.weights

@@ -108,12 +108,22 @@ def _validate(connection: sqlite3.Connection, path: Path) -> bool:
     return True
 
 
+def _lock_path(path: Path) -> Path:
+    """The file whose lock a store's writer holds for the whole sweep."""
+    return path.with_name(path.name + ".lock")
+
+
+def _require_file_name(out: Path, what: str) -> None:
+    if out.is_dir():
+        raise IsADirectoryError(f"--out {out} is a directory; name the {what}.")
+
+
 def _check_replaceable(path: Path) -> None:
     """Refuse to replace ``path`` unless it is a results store that no sweep is writing.
 
     It is read as an immutable file, so the check leaves no ``-shm`` beside it.
     """
-    lock_path = path.with_name(path.name + ".lock")
+    lock_path = _lock_path(path)
     if lock_path.exists():
         with lock_path.open("r") as lock:
             try:
@@ -199,8 +209,7 @@ class ResultsStore:
         # SQLite's own locks last one transaction; this one lasts the whole
         # sweep, so two drivers never run the same jobs into one store. The
         # kernel drops it when the process dies, even by SIGKILL.
-        lock_path = self.path.with_name(self.path.name + ".lock")
-        self._lock_file = lock_path.open("a+")
+        self._lock_file = _lock_path(self.path).open("a+")
         try:
             fcntl.flock(self._lock_file, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -370,8 +379,10 @@ class ResultsStore:
         The canonical CSV of :func:`harness.sweep.row.rows_csv`: JSON columns stay
         JSON text, missing values are empty cells, rows are sorted by ``job_key``.
         """
+        out = Path(out)
+        _require_file_name(out, "CSV file")
         rows = self.rows()
-        with _replacing(Path(out)) as tmp, open(tmp, "w", newline="") as f:
+        with _replacing(out) as tmp, open(tmp, "w", newline="") as f:
             f.write(rows_csv(rows))
         return len(rows)
 
@@ -391,8 +402,7 @@ class ResultsStore:
         """
         assert self._connection is not None
         out = Path(out)
-        if out.is_dir():
-            raise IsADirectoryError(f"--out {out} is a directory; name the copy's file.")
+        _require_file_name(out, "copy's file")
         if out.exists():
             if out.resolve() == self.path.resolve():
                 raise StoreError(f"--out {out} is the store being copied; name another file.")

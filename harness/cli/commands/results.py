@@ -48,8 +48,6 @@ def run(args: argparse.Namespace) -> int:
 
     with ResultsStore.open(args.store) as store:
         if args.action == "export":
-            if args.out.is_dir():
-                raise IsADirectoryError(f"--out {args.out} is a directory; name the CSV file.")
             count = store.export_csv(args.out)
             print(f"Wrote {count} rows of {args.store} to {args.out}.")
         elif args.action == "copy":
