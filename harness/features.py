@@ -45,6 +45,16 @@ class FeatureMap(abc.ABC):
         """
         return self
 
+    def widened(self, factor: float) -> FeatureMap:
+        """Return an unfitted map of the same family whose kernels are ``factor`` times wider.
+
+        A map without a kernel length (one-hot cells, the linear map) returns
+        itself. Learners that imitate in closed loop use it: a wider kernel
+        extrapolates to the states the demonstrations did not visit instead
+        of falling back to the constant there.
+        """
+        return self
+
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         """Return the features of ``observations`` (see :meth:`transform`)."""
         return self.transform(observations)
@@ -160,6 +170,10 @@ class RBFFeatures(FeatureMap):
             per_dim=max(2, self.per_dim // 2), width=1.5 * self.width, bias=self.bias
         )
 
+    def widened(self, factor: float) -> RBFFeatures:
+        """The same centres, each ``factor`` times as wide."""
+        return RBFFeatures(per_dim=self.per_dim, width=factor * self.width, bias=self.bias)
+
     @property
     def n_features(self) -> int:
         """Number of centres (plus one for the bias)."""
@@ -197,6 +211,15 @@ class FourierFeatures(FeatureMap):
         freqs = rng.normal(0.0, 1.0 / self.bandwidth, size=(dim, self.n_components))
         phases = rng.uniform(0.0, 2 * np.pi, size=self.n_components)
         return dataclasses.replace(self, _scale=scale, _freqs=freqs, _phases=phases)
+
+    def widened(self, factor: float) -> FourierFeatures:
+        """The same draws with a ``factor`` times longer length scale (frequencies / factor)."""
+        return FourierFeatures(
+            n_components=self.n_components,
+            bandwidth=factor * self.bandwidth,
+            seed=self.seed,
+            bias=self.bias,
+        )
 
     def transform(self, observations: np.ndarray) -> np.ndarray:
         """Return the random features (and the bias), shape ``(N, n_features)``."""
@@ -284,3 +307,8 @@ class WithBias(FeatureMap):
         """The inner map's coarsened map, with the constant."""
         coarse = self.inner.coarsened()
         return self if coarse is self.inner else WithBias(coarse)
+
+    def widened(self, factor: float) -> FeatureMap:
+        """The inner map's widened map, with the constant."""
+        wide = self.inner.widened(factor)
+        return self if wide is self.inner else WithBias(wide)

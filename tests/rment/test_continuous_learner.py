@@ -108,6 +108,8 @@ def test_box_options_are_checked() -> None:
         RMENT({"bounds": "truncate"})
     with pytest.raises(OptionError, match=re.escape("option 'floor' must lie in (0, 1), got 0.0")):
         RMENT({"floor": 0.0})
+    with pytest.raises(OptionError, match=re.escape("option 'widen' must be positive, got 0.0")):
+        RMENT({"widen": 0.0})
     with pytest.raises(ValueError, match=re.escape("outside the action box")):
         bad = _demos(2, 0, seed=0)
         bad[0] = Trajectory(obs=bad[0].obs, acts=bad[0].acts * 10, infos=None, terminal=False)
@@ -135,3 +137,26 @@ def test_feature_choice_auto_picks_the_linear_map_for_a_linear_expert(m) -> None
     np.testing.assert_allclose(greedy, np.c_[probe, np.ones(200)] @ TRUE_W, atol=0.02)
     forced = RMENT({**options, "feature_choice": "task"}).fit(demos, task, seed=0)
     assert forced.diagnostics["features"] == "task"
+
+
+@pytest.mark.parametrize("m", ["auto", 7])
+def test_the_policy_map_is_widened_and_the_trust_map_is_not(m) -> None:
+    import dataclasses
+
+    from harness.features import FourierFeatures
+
+    task = dataclasses.replace(_task(), features=FourierFeatures(n_components=60))
+    demos = _demos(7, 3, seed=0)
+    options = {"M": m, "feature_choice": "task"}
+    narrow = RMENT({**options, "widen": 1.0}).fit(demos, task, seed=0)
+    wide = RMENT(options).fit(demos, task, seed=0)
+    # The same weights: trust is decided with the task's own map either way.
+    np.testing.assert_allclose(wide.weights, [1 / 7] * 7 + [0.0] * 3, atol=1e-12)
+    np.testing.assert_array_equal(wide.weights, narrow.weights)
+    assert narrow.policy.features.bandwidth == 1.0 and wide.policy.features.bandwidth == 2.0
+    assert wide.diagnostics["widen"] == 2.0
+    # A map given by the caller is used as given.
+    given = RMENT({**options, "features": FourierFeatures(n_components=60)}).fit(
+        demos, task, seed=0
+    )
+    assert given.policy.features.bandwidth == 1.0 and given.diagnostics["widen"] == 1.0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.features import FourierFeatures, RBFFeatures
+from harness.features import FourierFeatures, LinearFeatures, RBFFeatures, WithBias
 
 
 def test_rbf_activations_are_gaussians_around_a_grid_on_the_data_range() -> None:
@@ -42,6 +42,37 @@ def test_coarsened_maps_are_smoother_members_of_the_same_family() -> None:
     assert RBFFeatures(per_dim=3).coarsened() == RBFFeatures(per_dim=2, width=1.5)
     fourier = FourierFeatures()
     assert fourier.coarsened() is fourier
+
+
+def test_widened_fourier_features_approximate_a_kernel_that_many_times_wider() -> None:
+    # Fitted on -1 and 1 the standardization is the identity; the features'
+    # inner product estimates the Gaussian kernel exp(-d² / (2 ℓ²)) at d = 1.5.
+    obs = np.array([[-1.0], [1.0]])
+    points = np.array([[0.0], [1.5]])
+    base = FourierFeatures(n_components=20000)
+    for feature_map, length in ((base, 1.0), (base.widened(2.0), 2.0)):
+        phi = feature_map.fit(obs).transform(points)[:, :-1]
+        np.testing.assert_allclose(phi[0] @ phi[1], np.exp(-(1.5**2) / (2 * length**2)), atol=0.03)
+    assert FourierFeatures(bandwidth=0.5, seed=3).widened(4.0) == FourierFeatures(
+        bandwidth=2.0, seed=3
+    )
+
+
+def test_widened_rbf_features_keep_their_centres_and_scale_their_width() -> None:
+    # Centres -1, 0, 1 (spacing 1); at 0 the activation of the centre at 1 is
+    # exp(-0.5 (1 / σ)²) with σ = width × spacing.
+    obs = np.array([[-1.0], [1.0]])
+    base = RBFFeatures(per_dim=3).fit(obs).transform(np.array([[0.0]]))
+    wide = RBFFeatures(per_dim=3).widened(2.0).fit(obs).transform(np.array([[0.0]]))
+    np.testing.assert_allclose(base[0, :3], [np.exp(-0.5), 1.0, np.exp(-0.5)])
+    np.testing.assert_allclose(wide[0, :3], [np.exp(-0.125), 1.0, np.exp(-0.125)])
+
+
+def test_maps_without_a_kernel_length_are_their_own_widened_map() -> None:
+    linear = LinearFeatures()
+    assert linear.widened(2.0) is linear
+    assert WithBias(linear).widened(2.0) == WithBias(linear)
+    assert WithBias(FourierFeatures()).widened(2.0) == WithBias(FourierFeatures(bandwidth=2.0))
 
 
 def test_linear_features_are_the_standardized_observation_and_a_bias() -> None:

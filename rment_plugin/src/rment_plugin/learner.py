@@ -44,7 +44,8 @@ closed-form inner fit, a covariance floor (``floor``), the bounds rule
 ``M = "auto"``, the in-sample rule with the uniform density over the action
 box as chance (``trust = "auto"`` picks it there; the cross-fitted rule runs
 on it too, and measured worse). ``feature_choice = "auto"`` compares the
-held-out Gaussian likelihood of the trusted demonstrations.
+held-out Gaussian likelihood of the trusted demonstrations, and the final
+policy is fitted on the chosen map with kernels ``widen`` times wider.
 """
 
 from __future__ import annotations
@@ -157,6 +158,23 @@ class RMENTOptions:
         floor: ``Box`` actions only: the covariance floor ``σ_min`` in
             normalized action units (1% of the half-range by default; the
             likelihood is unbounded without it).
+        widen: ``Box`` actions only: the policy is fitted on the chosen map
+            with kernels this many times wider
+            (:meth:`harness.features.FeatureMap.widened`; 1 keeps it; a map
+            given as ``features`` is used as given). Trust and the choice of
+            map are still decided with the task's own maps. A policy fitted
+            to ten demonstrations meets states they never visited, where a
+            narrow kernel falls back to the constant: on the development
+            seeds 100-112 (``benchmarks/results/rment-dev-choices/``, 10 clean,
+            ``M = 10``) Pendulum's greedy episodes that end below the random
+            policy's mean go from 40 of 650 to none with twice the Fourier
+            bandwidth (mean normalized 0.90 to 0.985; 4 times: 0.94). Neither
+            of the data-only ways to get there works: the held-out
+            likelihood prefers the narrow map on Pendulum (so the choice
+            cannot find the wider one) and picks a wide Fourier map over the
+            better linear one on LunarLanderContinuous, and trust decided
+            with the wider map drops clean Pendulum demonstrations (39 of 50
+            kept).
 
     """
 
@@ -181,6 +199,7 @@ class RMENTOptions:
     select_features: FeatureMap | None = None
     bounds: str = "clip"
     floor: float = DEFAULT_FLOOR
+    widen: float = 2.0
 
     def __post_init__(self) -> None:
         m = self.M
@@ -222,6 +241,8 @@ class RMENTOptions:
             raise OptionError(
                 f"RM-ENT option 'split_starts' must be >= 1, got {self.split_starts}."
             )
+        if not self.widen > 0:
+            raise OptionError(f"RM-ENT option 'widen' must be positive, got {self.widen}.")
         if not 0.0 < self.floor < 1.0:
             raise OptionError(f"RM-ENT option 'floor' must lie in (0, 1), got {self.floor}.")
 
@@ -368,12 +389,17 @@ class RMENT(Learner):
                     demos, maps, model, mass, seed=seed
                 )
                 policy_weights = weights
+            if options.features is None:
+                trusted = _subset(demos, np.asarray(weights) > 0)
+                wide = maps[diagnostics["features"]].widened(options.widen)
+                policy_map = wide.fit(stack_observations(trusted))
             policy_data = stack_box_demos(demos, policy_map, model.low, model.high)
             policy_fit = model.fit(policy_data, policy_weights, options.l2)
         diagnostics.update(
             {
                 "M_option": options.M,
                 "bounds": options.bounds,
+                "widen": options.widen if options.features is None else 1.0,
                 "uniform_score": model.chance(policy_data),
                 "n_transitions": int(len(policy_data.actions)),
                 "n_features": policy_data.n_features,
