@@ -1,7 +1,8 @@
 """The 10 + k table of the continuous suite (issue 15), from a results store.
 
 For each Box-action environment, corruption and k: the IQM normalized return
-of RM-ENT (M chosen from the data and M = 10), BC and BCND over the seeds run, RM-ENT's
+of RM-ENT (M chosen from the data and M = 10), BC and BCND over the seeds run
+(their number in brackets: a partial store has run some labels further), RM-ENT's
 detection AUROC, and how many corrupted demonstrations got weight 0 and how many
 clean ones were kept, summed over the seeds. It reads the store only, so it
 works on a partial run.
@@ -34,13 +35,14 @@ def table(rows: list[dict]) -> str:
             key = (row["env"], row["corruption"], int(row["n_corrupted"]))
             cells[key][row["label"]].append(row)
     lines = [
-        "| env | corruption | k | N | rment | rment-m10 | bc | bcnd | rment AUROC "
+        "| env | corruption | k | rment (N) | rment-m10 (N) | bc (N) | bcnd (N) | rment AUROC "
         "| rment: corrupted at 0 | rment: clean kept |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (env, corruption, k), by_label in sorted(cells.items()):
         scores = {
-            label: f"{iqm(np.array([r['normalized_return'] for r in by_label[label]])):.2f}"
+            label: f"{iqm(np.array([r['normalized_return'] for r in by_label[label]])):.2f} "
+            f"({len(by_label[label])})"
             if by_label.get(label)
             else "—"
             for label in LABELS
@@ -55,10 +57,9 @@ def table(rows: list[dict]) -> str:
             bad += int(labels.sum())
             kept += int(np.sum(weights[~labels] > 0))
             clean += int((~labels).sum())
-        n = max(len(v) for v in by_label.values())
         auroc = f"{iqm(np.array(aurocs)):.2f}" if aurocs else "—"
         lines.append(
-            f"| {env} | {corruption} | {k} | {n} | {scores['rment']} | {scores['rment-m10']} "
+            f"| {env} | {corruption} | {k} | {scores['rment']} | {scores['rment-m10']} "
             f"| {scores['bc']} | {scores['bcnd']} | {auroc} | {zero}/{bad} | {kept}/{clean} |"
         )
     return "\n".join(lines)
