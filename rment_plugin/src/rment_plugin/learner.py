@@ -390,6 +390,8 @@ class RMENT(Learner):
                 )
                 policy_weights = weights
             if options.features is None:
+                # Only the final policy gets the wider kernels: with them, trust
+                # and the held-out choice both measured worse (``widen``).
                 trusted = _subset(demos, np.asarray(weights) > 0)
                 wide = maps[diagnostics["features"]].widened(options.widen)
                 policy_map = wide.fit(stack_observations(trusted))
