@@ -77,6 +77,7 @@ def heldout_scores(demos, task, maps: dict[str, FourierFeatures], seed: int) -> 
 
 
 def run(args: argparse.Namespace) -> None:
+    """Fit and evaluate every (seed, bandwidth) of ``args``, appending rows to ``args.out``."""
     spec = plugins.get_env(args.env)
     if not isinstance(spec.features, FourierFeatures):
         raise SystemExit(f"{args.env}'s task map is {spec.features!r}, not FourierFeatures.")
@@ -121,6 +122,7 @@ def run(args: argparse.Namespace) -> None:
 
 
 def summarize(path: Path) -> None:
+    """Print the markdown table of a rows file, one line per setting and bandwidth."""
     cells: dict[tuple, list[dict]] = defaultdict(list)
     for line in path.read_text().splitlines():
         row = json.loads(line)
