@@ -35,7 +35,7 @@ import numpy as np
 
 from harness import plugins
 from harness.evaluation import evaluate
-from harness.features import FourierFeatures
+from harness.features import FourierFeatures, LinearFeatures
 from rment_plugin.choice import choose_features
 from rment_plugin.data import stack_box_demos
 from rment_plugin.gaussian import GaussianModel
@@ -55,6 +55,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument("--corruption", default="action-flip")
     parser.add_argument("--k", type=int, default=0, help="corrupted demonstrations added")
+    parser.add_argument(
+        "--with-linear",
+        action="store_true",
+        help="also score the linear map held out (heldout_linear): the map the choice weighs",
+    )
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument("--out", type=Path, default=OUT)
     parser.add_argument("--summarize", type=Path, default=None, help="only print a file's table")
@@ -91,7 +96,8 @@ def run(args: argparse.Namespace) -> None:
             data = corruption.apply(clean, spec, args.k, seed=seed)
         wrong = np.asarray(data.corrupted, dtype=bool)
         maps = {str(b): dataclasses.replace(spec.features, bandwidth=b) for b in args.bandwidths}
-        scores = heldout_scores(list(clean.trajectories), task, maps, seed)
+        candidates = {**maps, "linear": LinearFeatures()} if args.with_linear else maps
+        scores = heldout_scores(list(clean.trajectories), task, candidates, seed)
         for name, feature_map in maps.items():
             options = dict(opt.split("=", 1) for opt in args.opt)
             options.update(M=args.M, features=feature_map)
@@ -113,6 +119,7 @@ def run(args: argparse.Namespace) -> None:
                 "episodes_below_random": int((result.returns < spec.reference.random).sum()),
                 # One map alone is not compared: no score.
                 "heldout": round(scores[name], 4) if name in scores else None,
+                "heldout_linear": round(scores["linear"], 4) if args.with_linear else None,
                 "clean_kept": int((kept & ~wrong).sum()),
                 "corrupted_at_0": int((~kept & wrong).sum()),
             }
@@ -130,9 +137,10 @@ def summarize(path: Path) -> None:
         cells[setting, row["bandwidth"]].append(row)
     print(
         "| env | M | options | corruption | k | bandwidth | seeds | mean normalized | min "
-        "| episodes below random | best held-out | clean kept | corrupted at 0 |"
+        "| episodes below random | best held-out | beats linear held out | clean kept "
+        "| corrupted at 0 |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     # The bandwidth whose held-out likelihood is highest, per setting and seed.
     best: dict[tuple, tuple[float, float]] = {}
     for (setting, bandwidth), rows in cells.items():
@@ -147,10 +155,13 @@ def summarize(path: Path) -> None:
         episodes = sum(r["episodes"] for r in rows)
         clean = sum(r["clean_kept"] for r in rows)
         wrong = sum(r["corrupted_at_0"] for r in rows)
+        versus = [r for r in rows if r.get("heldout_linear") is not None]
+        beats = sum(r["heldout"] > r["heldout_linear"] for r in versus)
+        linear = f"{beats} of {len(versus)} seeds" if versus else "—"
         print(
             f"| {' | '.join(map(str, setting))} | {bandwidth:g} | {len(rows)} "
             f"| {np.mean(norm):.3f} | {min(norm):.2f} | {below} of {episodes} "
-            f"| {wins} of {len(rows)} seeds | {clean} of {10 * len(rows)} "
+            f"| {wins} of {len(rows)} seeds | {linear} | {clean} of {10 * len(rows)} "
             f"| {wrong} of {setting[4] * len(rows)} |"
         )
 
