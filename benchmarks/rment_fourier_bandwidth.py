@@ -25,7 +25,6 @@ Writes one JSON line per (env, seed, bandwidth) to ``--out`` (appends).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import functools
 import json
 from collections import defaultdict
@@ -95,7 +94,8 @@ def run(args: argparse.Namespace) -> None:
             corruption = plugins.make_corruption(args.corruption, {})
             data = corruption.apply(clean, spec, args.k, seed=seed)
         wrong = np.asarray(data.corrupted, dtype=bool)
-        maps = {str(b): dataclasses.replace(spec.features, bandwidth=b) for b in args.bandwidths}
+        base = spec.features.bandwidth
+        maps = {str(b): spec.features.widened(b / base) for b in args.bandwidths}
         candidates = {**maps, "linear": LinearFeatures()} if args.with_linear else maps
         scores = heldout_scores(list(clean.trajectories), task, candidates, seed)
         for name, feature_map in maps.items():

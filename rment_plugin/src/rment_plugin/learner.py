@@ -389,11 +389,13 @@ class RMENT(Learner):
                     demos, maps, model, mass, seed=seed
                 )
                 policy_weights = weights
-            if options.features is None:
-                # Only the final policy gets the wider kernels: with them, trust
-                # and the held-out choice both measured worse (``widen``).
+            chosen = maps[diagnostics["features"]]
+            wide = chosen if options.features is not None else chosen.widened(options.widen)
+            # Only the final policy gets the wider kernels: with them, trust and
+            # the held-out choice both measured worse (``widen``). A map without
+            # a width (the linear one) is already fitted to the trusted states.
+            if wide != chosen:
                 trusted = _subset(demos, np.asarray(weights) > 0)
-                wide = maps[diagnostics["features"]].widened(options.widen)
                 policy_map = wide.fit(stack_observations(trusted))
             policy_data = stack_box_demos(demos, policy_map, model.low, model.high)
             policy_fit = model.fit(policy_data, policy_weights, options.l2)
