@@ -12,6 +12,8 @@ from harness.sweep.spec import spec_from_mapping
 from harness.sweep.store import read_rows
 
 ray = pytest.importorskip("ray")
+# One xdist worker runs both Ray modules (pyproject.toml addopts).
+pytestmark = pytest.mark.xdist_group("ray")
 
 
 def numbers(rows):

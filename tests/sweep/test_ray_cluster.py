@@ -39,7 +39,8 @@ from harness.sweep.spec import spec_from_mapping
 from harness.sweep.store import read_rows
 
 ray = pytest.importorskip("ray")
-pytestmark = pytest.mark.ray_cluster
+# One xdist worker runs both Ray modules (pyproject.toml addopts).
+pytestmark = [pytest.mark.ray_cluster, pytest.mark.xdist_group("ray")]
 
 RAY = str(Path(sys.executable).with_name("ray"))
 #: Longest a cluster step may take on a loaded machine before the test gives up.
