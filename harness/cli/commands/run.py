@@ -5,10 +5,13 @@ from __future__ import annotations
 import argparse
 from collections import defaultdict
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from harness.cli.arguments import integer, positive_seconds
 from harness.options import OptionError, parse_assignments
+
+if TYPE_CHECKING:
+    from harness.sweep.jobs import Job
 
 HELP = "Run a sweep of benchmark jobs into a SQLite results store, resuming where it stopped."
 
@@ -103,7 +106,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="when a label's options or evaluation settings changed since its rows were "
         "stored, delete its stale rows and run it anew (default: stop and say what changed)",
     )
-    how.add_argument("--dry-run", action="store_true", help="list the jobs still to run and stop")
+    how.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="list the jobs still to run and the CPU time they need, and stop",
+    )
+    how.add_argument(
+        "--estimate-from",
+        type=Path,
+        metavar="STORE",
+        help="with --dry-run: measure the CPU time per job on this store's rows "
+        "(default: the store the sweep runs into)",
+    )
     how.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -159,6 +173,40 @@ def build_spec(args: argparse.Namespace) -> Any:
     return spec
 
 
+def _stored_medians(path: Path) -> dict[tuple[str, str], float]:
+    """Median CPU seconds per job of each environment and label in the store at ``path``."""
+    from harness.sweep.estimate import median_cpu_seconds
+    from harness.sweep.store import ResultsStore
+
+    with ResultsStore.open(path) as existing:
+        return median_cpu_seconds(existing.rows(decode=True))
+
+
+def _print_estimate(
+    todo: list[Job], medians: dict[tuple[str, str], float], measured_on: Path
+) -> None:
+    """Print the CPU time the pending jobs need, by label (:mod:`harness.sweep.estimate`)."""
+    from harness.sweep.estimate import estimate_cpu
+
+    estimates = estimate_cpu(todo, medians)
+    print(
+        f"CPU time left, each job taken at the median CPU time of the ok rows of its "
+        f"environment and label in {measured_on}:"
+    )
+    for e in estimates:
+        unmeasured = e.jobs - e.measured_jobs
+        if not e.measured_jobs:
+            hours = "no such row"
+        else:
+            hours = f"{e.cpu_seconds / 3600:.1f} CPU-hours"
+            hours += f" (+{unmeasured} jobs with no such row)" if unmeasured else ""
+        print(f"  {e.label:<16} {e.jobs:>6} jobs  {hours}")
+    total = sum(e.cpu_seconds for e in estimates)
+    unmeasured = sum(e.jobs - e.measured_jobs for e in estimates)
+    note = f", and {unmeasured} jobs with no such row to measure them by" if unmeasured else ""
+    print(f"  total: {total / 3600:.1f} CPU-hours{note}.")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the sweep; exit 0 if every job succeeded, 1 if some failed, 130 if interrupted.
 
@@ -181,9 +229,14 @@ def run(args: argparse.Namespace) -> int:
             with ResultsStore.open(store) as existing:
                 statuses = existing.statuses()
         todo = pending_jobs(jobs, statuses, retry_failed=args.retry_failed)
+        # Read before listing, so that a bad --estimate-from stops the command at once.
+        measured_on = args.estimate_from or (store if store.exists() else None)
+        medians = None if measured_on is None else _stored_medians(measured_on)
         for job in todo:
             print(f"{job.key}  {job.describe()}")
         print(f"{len(todo)} of {len(jobs)} jobs to run into {store}.")
+        if todo and medians is not None:
+            _print_estimate(todo, medians, measured_on)
         return 0
     summary = run_sweep(
         spec,
