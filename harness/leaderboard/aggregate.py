@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import json
 import math
-import zlib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -35,8 +34,9 @@ from typing import Any
 import numpy as np
 
 from harness.leaderboard import stats
+from harness.leaderboard.across import AcrossScore, across_environments
 from harness.leaderboard.rows import Run
-from harness.leaderboard.stats import NAN_INTERVAL, Interval
+from harness.leaderboard.stats import NAN_INTERVAL, Interval, bootstrap_seed
 from harness.sweep.jobs import NO_CORRUPTION
 
 
@@ -146,6 +146,8 @@ class Board:
         values: Value from demonstrations by ``(learner, level)``: the cell's IQM minus
             the learner's control IQM, with its interval (only where both are defined).
         value_scores: Robustness score minus the control IQM, by learner (where both exist).
+        curves: What each learner's robustness score was computed from: its measured
+            shares ``(L,)`` and the normalized returns of its runs at each.
 
     """
 
@@ -162,6 +164,7 @@ class Board:
     controls: Mapping[str, Cell]
     values: Mapping[tuple[str, Level], Interval]
     value_scores: Mapping[str, Interval]
+    curves: Mapping[str, tuple[tuple[float, ...], tuple[np.ndarray, ...]]]
 
     @property
     def best(self) -> str | None:
@@ -262,6 +265,8 @@ class Leaderboard:
     Attributes:
         suite: Suite name.
         boards: Boards by environment, corruption and number of clean demonstrations.
+        across: Each learner's robustness averaged over the environments of a
+            corruption, and over every board (:mod:`harness.leaderboard.across`).
         controls: The controls by environment and learner (empty without control rows).
         costs: Costs by environment and learner (control jobs included).
         learners: The learner labels, sorted.
@@ -277,6 +282,7 @@ class Leaderboard:
 
     suite: str
     boards: tuple[Board, ...]
+    across: tuple[AcrossScore, ...]
     controls: tuple[Control, ...]
     costs: tuple[Cost, ...]
     learners: tuple[LearnerInfo, ...]
@@ -287,11 +293,6 @@ class Leaderboard:
     eval_episodes: tuple[int, ...]
     runs: int
     failed: int
-
-
-def bootstrap_seed(*parts: object) -> int:
-    """Return a stable seed made from names: the same parts always seed the same resamples."""
-    return zlib.crc32("|".join(str(p) for p in parts).encode())
 
 
 def _mean(values: Iterable[float]) -> float:
@@ -362,11 +363,14 @@ def _board(
     cells = {k: _cell(key, k[0], k[1], v, reps) for k, v in sorted(by_cell.items())}
     scores: dict[str, Interval] = {}
     value_scores: dict[str, Interval] = {}
+    curves: dict[str, tuple[tuple[float, ...], tuple[np.ndarray, ...]]] = {}
     for label in labels:
         curve = [cells[(label, lv)] for lv in levels if (label, lv) in cells]
         curve = [cell for cell in curve if not math.isnan(cell.normalized.value)]
         strata = [_normalized(by_cell[(label, c.level)]) for c in curve]
         shares = [c.level.share for c in curve]
+        if curve:
+            curves[label] = (tuple(shares), tuple(strata))
         scores[label] = (
             stats.robustness_score(
                 shares, strata, seed=bootstrap_seed(*key, label, "robustness"), reps=reps
@@ -431,6 +435,7 @@ def _board(
         controls={label: controls[label][0] for label in labels if label in controls},
         values=values,
         value_scores=value_scores,
+        curves=curves,
     )
 
 
@@ -621,6 +626,7 @@ def aggregate(
     return Leaderboard(
         suite=suites[0],
         boards=tuple(boards),
+        across=across_environments(boards, reps=reps),
         controls=tuple(Control(env, cell) for (env, _), (cell, _) in controls.items()),
         costs=_costs(runs),
         learners=_learners(runs),

@@ -65,6 +65,12 @@ _ROBUSTNESS = (
     f"{SHARE_RANGE[1]:g} has no score (—). Its interval resamples seeds within every level. "
     "Rows are ranked by it."
 )
+_ACROSS = (
+    "Each learner's robustness score averaged over the environments a corruption was run "
+    "in (each environment weighs the same), and over every board (`all`). The interval "
+    "resamples the seeds within every environment and level; a learner without a score on "
+    "every board of a row has none there (—). The best mean is bold."
+)
 _IMPROVEMENT = (
     "P(X > Y) is rliable's probability of improvement: per level, the chance that a random "
     "seed of X has a higher normalized return than a random seed of Y (ties count half), "
@@ -228,6 +234,14 @@ def _readme(leaderboard: Leaderboard, slugs: list[str], reference: str, flags: s
         "",
         tables.summary_markdown(leaderboard, board_links),
     ]
+    if leaderboard.across:
+        lines += [
+            "## Across environments",
+            "",
+            _ACROSS,
+            "",
+            tables.across_markdown(leaderboard),
+        ]
     if leaderboard.controls:
         lines += [
             "## Information-free controls",

@@ -31,6 +31,7 @@ is installed.
 
 from __future__ import annotations
 
+import zlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -62,6 +63,11 @@ class Interval:
 
 
 NAN_INTERVAL = Interval(float("nan"), float("nan"), float("nan"))
+
+
+def bootstrap_seed(*parts: object) -> int:
+    """Return a stable seed made from names: the same parts always seed the same resamples."""
+    return zlib.crc32("|".join(str(p) for p in parts).encode())
 
 
 def iqm(scores: np.ndarray, axis: int | None = None) -> np.ndarray | float:
@@ -247,6 +253,50 @@ def _curve_area(shares: np.ndarray, resampled: Sequence[np.ndarray]) -> np.ndarr
     """Robustness score of each resample of the per-share runs, shape ``(reps,)``."""
     curve = np.stack([iqm(r, axis=1) for r in resampled], axis=1)
     return np.atleast_1d(area_under_curve(shares, curve))
+
+
+def mean_robustness_score(
+    curves: Sequence[tuple[Sequence[float], Sequence[np.ndarray]]],
+    *,
+    seed: int,
+    reps: int = DEFAULT_REPS,
+) -> Interval:
+    """Mean of several tasks' robustness scores (:func:`robustness_score`), with its CI.
+
+    Each task weighs the same, however many levels it measured. The interval
+    comes from one stratified bootstrap over every (task, share) stratum: seeds
+    are resampled within each, never across tasks or shares, and each task's
+    curve and score recomputed. Undefined (``nan``) if any task's score is.
+
+    Args:
+        curves: Per task, its increasing shares ``(L,)`` and the normalized
+            returns of the runs at each share.
+        seed: Seed of the resampling generator.
+        reps: Number of bootstrap resamples.
+
+    Raises:
+        ValueError: No task, or a task whose shares and strata differ in number.
+
+    """
+    if not curves:
+        raise ValueError("A mean robustness score needs at least one task.")
+    shares = [np.asarray(s, dtype=np.float64) for s, _ in curves]
+    if any(len(s) != len(strata) for s, (_, strata) in zip(shares, curves, strict=True)):
+        raise ValueError("Every task needs one stratum of runs per share.")
+    if any(np.isnan(area_under_curve(s, np.zeros(len(s)))) for s in shares):
+        return NAN_INTERVAL
+    sizes = np.array([len(s) for s in shares])
+    ends = np.cumsum(sizes)
+    starts = ends - sizes
+
+    def statistic(resampled: Sequence[np.ndarray]) -> np.ndarray:
+        areas = [
+            _curve_area(s, resampled[a:b]) for s, a, b in zip(shares, starts, ends, strict=True)
+        ]
+        return np.mean(areas, axis=0)
+
+    strata = [stratum for _, task in curves for stratum in task]
+    return stratified_bootstrap(strata, statistic, seed=seed, reps=reps)
 
 
 def robustness_gain(

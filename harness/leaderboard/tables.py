@@ -16,6 +16,7 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import Any
 
+from harness.leaderboard.across import AcrossScore
 from harness.leaderboard.aggregate import (
     Board,
     Cell,
@@ -266,6 +267,35 @@ def summary_markdown(leaderboard: Leaderboard, links: Sequence[str]) -> str:
     return markdown_table(header, rows)
 
 
+def across_markdown(leaderboard: Leaderboard) -> str:
+    """Return each learner's mean robustness per corruption and over all boards, with CIs.
+
+    One row per group of :attr:`Leaderboard.across`; the best score is bold.
+    """
+    labels = [info.label for info in leaderboard.learners]
+    groups: dict[tuple[str, int], dict[str, AcrossScore]] = {}
+    for score in leaderboard.across:
+        groups.setdefault((score.corruption, score.n_clean), {})[score.learner] = score
+    several_n_clean = len({n for _, n in groups}) > 1
+    header = ["corruption", "boards", "best"] + [f"`{lb}`" for lb in labels]
+    rows = []
+    for (corruption, n_clean), scores in groups.items():
+        defined = [lb for lb in labels if lb in scores and not _undefined(scores[lb].score.value)]
+        best = max(defined, key=lambda lb: scores[lb].score.value, default=None)
+        name = f"{corruption} ({n_clean} clean)" if several_n_clean else corruption
+        cells = [
+            MISSING
+            if lb not in defined
+            else f"**{fmt_interval(scores[lb].score)}**"
+            if lb == best
+            else fmt_interval(scores[lb].score)
+            for lb in labels
+        ]
+        boards = next(iter(scores.values())).boards
+        rows.append([name, str(boards), MISSING if best is None else f"`{best}`", *cells])
+    return markdown_table(header, rows)
+
+
 # CSV and JSON --------------------------------------------------------------------------
 
 
@@ -444,6 +474,23 @@ def value_records(leaderboard: Leaderboard) -> list[dict[str, Any]]:
     return records
 
 
+def across_records(leaderboard: Leaderboard) -> list[dict[str, Any]]:
+    """Return a record per group and learner: the mean robustness score and its interval."""
+    return [
+        {
+            "corruption": a.corruption,
+            "n_clean": a.n_clean,
+            "learner": a.learner,
+            "boards": a.boards,
+            "envs": list(a.envs),
+            "robustness": number(a.score.value),
+            "ci_low": number(a.score.low),
+            "ci_high": number(a.score.high),
+        }
+        for a in leaderboard.across
+    ]
+
+
 def records_csv(records: Sequence[dict[str, Any]], header: Sequence[str]) -> str:
     """Return records as CSV with the given columns; lists become JSON text."""
     rows = [[json.dumps(r[k]) if isinstance(r[k], list) else r[k] for k in header] for r in records]
@@ -556,9 +603,22 @@ CONTROL_CSV_FILES = {
 }
 
 
+#: The CSV file of a leaderboard with scores across environments (absent otherwise).
+ACROSS_CSV_FILES = {
+    "across.csv": (
+        across_records,
+        ("corruption", "n_clean", "learner", "boards", "envs", "robustness", "ci_low", "ci_high"),
+    ),
+}
+
+
 def csv_files(leaderboard: Leaderboard) -> dict[str, tuple[Any, tuple[str, ...]]]:
-    """Return the CSV files this leaderboard has: :data:`CSV_FILES`, and the control ones."""
-    return {**CSV_FILES, **(CONTROL_CSV_FILES if leaderboard.controls else {})}
+    """Return the CSV files this leaderboard has: :data:`CSV_FILES`, then the optional ones."""
+    return {
+        **CSV_FILES,
+        **(ACROSS_CSV_FILES if leaderboard.across else {}),
+        **(CONTROL_CSV_FILES if leaderboard.controls else {}),
+    }
 
 
 def leaderboard_json(leaderboard: Leaderboard) -> str:

@@ -16,6 +16,8 @@ from harness.sweep.store import ResultsStore
 EXPECTED_FILES = [
     ".harness-leaderboard",
     "README.md",
+    # Two corruptions: the mean over both boards (harness.leaderboard.across).
+    "across.csv",
     "boards/mountaincar--action-flip.md",
     "boards/mountaincar--random.md",
     "cells.csv",

@@ -1,0 +1,97 @@
+"""Scores across environments: each learner's robustness averaged over a corruption's boards.
+
+A board's robustness score says how one learner holds up against one
+corruption in one environment. Which learner is most robust against a
+corruption *in general* is the mean of its scores over the environments that
+corruption was run in, and the mean over every board answers it for all
+corruptions at once (:data:`ALL`). Each environment weighs the same; the
+interval resamples the seeds within every environment and level
+(:func:`harness.leaderboard.stats.mean_robustness_score`).
+
+A learner is scored only where it has a robustness score on every board of
+the group: a mean over fewer environments than the others' would not be
+comparable with theirs. Groups of a single board are left out, their numbers
+being the board's own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from harness.leaderboard import stats
+from harness.leaderboard.stats import NAN_INTERVAL, Interval
+
+if TYPE_CHECKING:
+    from harness.leaderboard.aggregate import Board
+
+#: The group of every board, whatever its corruption.
+ALL = "all"
+
+
+@dataclass(frozen=True)
+class AcrossScore:
+    """One learner's mean robustness score over the boards of one corruption (or :data:`ALL`).
+
+    Attributes:
+        corruption: Corruption name, or :data:`ALL`.
+        n_clean: Clean demonstrations of the boards' jobs.
+        learner: Learner label.
+        score: Mean robustness score with its 95% interval (``nan`` where the
+            learner lacks a score on some board of the group).
+        boards: Boards of the group (environments, for one corruption).
+        envs: The boards' environments, sorted.
+
+    """
+
+    corruption: str
+    n_clean: int
+    learner: str
+    score: Interval
+    boards: int
+    envs: tuple[str, ...]
+
+
+def across_environments(
+    boards: Sequence[Board], *, reps: int = stats.DEFAULT_REPS
+) -> tuple[AcrossScore, ...]:
+    """Return every learner's mean robustness score per corruption, then over all boards.
+
+    A corruption's group is its boards of one number of clean demonstrations,
+    kept when it spans two environments or more; :data:`ALL` groups every
+    board of that number, kept when it spans two corruptions or more.
+
+    Args:
+        boards: The leaderboard's boards.
+        reps: Bootstrap resamples per interval.
+
+    Returns:
+        Scores by group (corruptions sorted, :data:`ALL` last), then learner label.
+
+    """
+    scored = [b for b in boards if b.curves]
+    groups: dict[tuple[str, int], list[Board]] = {}
+    for board in scored:
+        groups.setdefault((board.corruption, board.n_clean), []).append(board)
+    groups = {key: members for key, members in groups.items() if len(members) > 1}
+    for n_clean in sorted({b.n_clean for b in scored}):
+        members = [b for b in scored if b.n_clean == n_clean]
+        if len({b.corruption for b in members}) > 1:
+            groups[(ALL, n_clean)] = members
+    results = []
+    for corruption, n_clean in sorted(groups, key=lambda k: (k[0] == ALL, k[0], k[1])):
+        members = groups[(corruption, n_clean)]
+        envs = tuple(sorted({b.env for b in members}))
+        for label in sorted({label for b in members for label in b.curves}):
+            score = (
+                stats.mean_robustness_score(
+                    [b.curves[label] for b in members],
+                    seed=stats.bootstrap_seed("across", corruption, n_clean, label),
+                    reps=reps,
+                )
+                if all(label in b.curves for b in members)
+                else NAN_INTERVAL
+            )
+            results.append(AcrossScore(corruption, n_clean, label, score, len(members), envs))
+    return tuple(results)
