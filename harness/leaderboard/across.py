@@ -11,7 +11,9 @@ interval resamples the seeds within every environment and level
 A learner is scored only where it has a robustness score on every board of
 the group: a mean over fewer environments than the others' would not be
 comparable with theirs. Groups of a single board are left out, their numbers
-being the board's own.
+being the board's own. Where the rows have information-free controls, each
+mean also comes as a *value from demonstrations*: the mean over the boards of
+the score minus the learner's control on the board's environment.
 """
 
 from __future__ import annotations
@@ -40,6 +42,10 @@ class AcrossScore:
         learner: Learner label.
         score: Mean robustness score with its 95% interval (``nan`` where the
             learner lacks a score on some board of the group).
+        value: Value from demonstrations: the mean over the boards of the score
+            minus the learner's control IQM on the board's environment, with its
+            interval (``nan`` unless the learner has a score and a control on
+            every board of the group).
         boards: Boards of the group (environments, for one corruption).
         envs: The boards' environments, sorted.
 
@@ -49,6 +55,7 @@ class AcrossScore:
     n_clean: int
     learner: str
     score: Interval
+    value: Interval
     boards: int
     envs: tuple[str, ...]
 
@@ -84,14 +91,19 @@ def across_environments(
         members = groups[(corruption, n_clean)]
         envs = tuple(sorted({b.env for b in members}))
         for label in sorted({label for b in members for label in b.curves}):
-            score = (
-                stats.mean_robustness_score(
-                    [b.curves[label] for b in members],
-                    seed=stats.bootstrap_seed("across", corruption, n_clean, label),
-                    reps=reps,
-                )
-                if all(label in b.curves for b in members)
-                else NAN_INTERVAL
+            score = value = NAN_INTERVAL
+            if all(label in b.curves for b in members):
+                curves = [b.curves[label] for b in members]
+                seed = stats.bootstrap_seed("across", corruption, n_clean, label)
+                score = stats.mean_robustness_score(curves, seed=seed, reps=reps)
+                if all(label in b.control_returns for b in members):
+                    value = stats.mean_robustness_gain(
+                        curves,
+                        [b.control_returns[label] for b in members],
+                        seed=stats.bootstrap_seed("across", corruption, n_clean, label, "value"),
+                        reps=reps,
+                    )
+            results.append(
+                AcrossScore(corruption, n_clean, label, score, value, len(members), envs)
             )
-            results.append(AcrossScore(corruption, n_clean, label, score, len(members), envs))
     return tuple(results)

@@ -148,6 +148,8 @@ class Board:
         value_scores: Robustness score minus the control IQM, by learner (where both exist).
         curves: What each learner's robustness score was computed from: its measured
             shares ``(L,)`` and the normalized returns of its runs at each.
+        control_returns: Normalized returns of each learner's control runs on the
+            board's environment (learners with controls only).
 
     """
 
@@ -165,6 +167,7 @@ class Board:
     values: Mapping[tuple[str, Level], Interval]
     value_scores: Mapping[str, Interval]
     curves: Mapping[str, tuple[tuple[float, ...], tuple[np.ndarray, ...]]]
+    control_returns: Mapping[str, np.ndarray]
 
     @property
     def best(self) -> str | None:
@@ -436,6 +439,11 @@ def _board(
         values=values,
         value_scores=value_scores,
         curves=curves,
+        control_returns={
+            label: controls[label][1]
+            for label in labels
+            if label in controls and len(controls[label][1])
+        },
     )
 
 

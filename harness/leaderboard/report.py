@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import tempfile
 from collections.abc import Iterable, Mapping
@@ -242,6 +243,14 @@ def _readme(leaderboard: Leaderboard, slugs: list[str], reference: str, flags: s
             "",
             tables.across_markdown(leaderboard),
         ]
+        if any(not math.isnan(a.value.value) for a in leaderboard.across):
+            lines += [
+                "Value from demonstrations across environments: each mean above minus the mean "
+                "of the learner's own control IQMs on the same boards (interval: the runs of "
+                "every level and of the controls resampled).",
+                "",
+                tables.across_markdown(leaderboard, "value"),
+            ]
     if leaderboard.controls:
         lines += [
             "## Information-free controls",

@@ -278,6 +278,43 @@ def mean_robustness_score(
         ValueError: No task, or a task whose shares and strata differ in number.
 
     """
+    return _mean_over_tasks(curves, None, seed=seed, reps=reps)
+
+
+def mean_robustness_gain(
+    curves: Sequence[tuple[Sequence[float], Sequence[np.ndarray]]],
+    controls: Sequence[np.ndarray],
+    *,
+    seed: int,
+    reps: int = DEFAULT_REPS,
+) -> Interval:
+    """Mean over tasks of :func:`robustness_gain`: each task's score minus its control's IQM.
+
+    As :func:`mean_robustness_score`, with each task's control runs one more
+    stratum of the bootstrap.
+
+    Args:
+        curves: Per task, its shares and the normalized returns at each.
+        controls: Per task, the normalized returns of the learner's control runs.
+        seed: Seed of the resampling generator.
+        reps: Number of bootstrap resamples.
+
+    Raises:
+        ValueError: As :func:`mean_robustness_score`, or not one control per task.
+
+    """
+    if len(controls) != len(curves):
+        raise ValueError("A mean robustness gain needs one control per task.")
+    return _mean_over_tasks(curves, controls, seed=seed, reps=reps)
+
+
+def _mean_over_tasks(
+    curves: Sequence[tuple[Sequence[float], Sequence[np.ndarray]]],
+    controls: Sequence[np.ndarray] | None,
+    *,
+    seed: int,
+    reps: int,
+) -> Interval:
     if not curves:
         raise ValueError("A mean robustness score needs at least one task.")
     shares = [np.asarray(s, dtype=np.float64) for s, _ in curves]
@@ -288,15 +325,21 @@ def mean_robustness_score(
     sizes = np.array([len(s) for s in shares])
     ends = np.cumsum(sizes)
     starts = ends - sizes
+    n_curve_strata = int(ends[-1])
 
     def statistic(resampled: Sequence[np.ndarray]) -> np.ndarray:
         areas = [
             _curve_area(s, resampled[a:b]) for s, a, b in zip(shares, starts, ends, strict=True)
         ]
+        if controls is not None:
+            areas = [
+                area - iqm(control, axis=1)
+                for area, control in zip(areas, resampled[n_curve_strata:], strict=True)
+            ]
         return np.mean(areas, axis=0)
 
     strata = [stratum for _, task in curves for stratum in task]
-    return stratified_bootstrap(strata, statistic, seed=seed, reps=reps)
+    return stratified_bootstrap([*strata, *(controls or [])], statistic, seed=seed, reps=reps)
 
 
 def robustness_gain(

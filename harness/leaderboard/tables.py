@@ -267,10 +267,16 @@ def summary_markdown(leaderboard: Leaderboard, links: Sequence[str]) -> str:
     return markdown_table(header, rows)
 
 
-def across_markdown(leaderboard: Leaderboard) -> str:
+def across_markdown(leaderboard: Leaderboard, measure: str = "score") -> str:
     """Return each learner's mean robustness per corruption and over all boards, with CIs.
 
-    One row per group of :attr:`Leaderboard.across`; the best score is bold.
+    One row per group of :attr:`Leaderboard.across`; the best is bold.
+
+    Args:
+        leaderboard: The aggregated numbers.
+        measure: ``"score"`` (the mean robustness score) or ``"value"`` (the mean
+            value from demonstrations: score minus control).
+
     """
     labels = [info.label for info in leaderboard.learners]
     groups: dict[tuple[str, int], dict[str, AcrossScore]] = {}
@@ -280,15 +286,16 @@ def across_markdown(leaderboard: Leaderboard) -> str:
     header = ["corruption", "boards", "best"] + [f"`{lb}`" for lb in labels]
     rows = []
     for (corruption, n_clean), scores in groups.items():
-        defined = [lb for lb in labels if lb in scores and not _undefined(scores[lb].score.value)]
-        best = max(defined, key=lambda lb: scores[lb].score.value, default=None)
+        measured = {lb: getattr(a, measure) for lb, a in scores.items()}
+        defined = [lb for lb in labels if lb in measured and not _undefined(measured[lb].value)]
+        best = max(defined, key=lambda lb: measured[lb].value, default=None)
         name = f"{corruption} ({n_clean} clean)" if several_n_clean else corruption
         cells = [
             MISSING
             if lb not in defined
-            else f"**{fmt_interval(scores[lb].score)}**"
+            else f"**{fmt_interval(measured[lb])}**"
             if lb == best
-            else fmt_interval(scores[lb].score)
+            else fmt_interval(measured[lb])
             for lb in labels
         ]
         boards = next(iter(scores.values())).boards
@@ -486,6 +493,9 @@ def across_records(leaderboard: Leaderboard) -> list[dict[str, Any]]:
             "robustness": number(a.score.value),
             "ci_low": number(a.score.low),
             "ci_high": number(a.score.high),
+            "value": number(a.value.value),
+            "value_ci_low": number(a.value.low),
+            "value_ci_high": number(a.value.high),
         }
         for a in leaderboard.across
     ]
@@ -607,7 +617,19 @@ CONTROL_CSV_FILES = {
 ACROSS_CSV_FILES = {
     "across.csv": (
         across_records,
-        ("corruption", "n_clean", "learner", "boards", "envs", "robustness", "ci_low", "ci_high"),
+        (
+            "corruption",
+            "n_clean",
+            "learner",
+            "boards",
+            "envs",
+            "robustness",
+            "ci_low",
+            "ci_high",
+            "value",
+            "value_ci_low",
+            "value_ci_high",
+        ),
     ),
 }
 

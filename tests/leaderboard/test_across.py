@@ -13,7 +13,7 @@ from harness.leaderboard import report
 from harness.leaderboard.across import ALL
 from harness.leaderboard.aggregate import aggregate
 from harness.leaderboard.rows import parse_rows
-from harness.leaderboard.stats import NAN_INTERVAL, mean_robustness_score
+from harness.leaderboard.stats import NAN_INTERVAL, mean_robustness_gain, mean_robustness_score
 
 REPS = 300
 
@@ -133,7 +133,11 @@ def test_learners_are_averaged_over_the_environments_of_each_corruption(make_row
         "robustness": "0.6",
         "ci_low": "0.6",
         "ci_high": "0.6",
+        "value": "",
+        "value_ci_low": "",
+        "value_ci_high": "",
     }
+    assert "Value from demonstrations across" not in readme
 
 
 def test_one_environment_and_one_corruption_has_no_across_table(suite_rows) -> None:
@@ -141,3 +145,49 @@ def test_one_environment_and_one_corruption_has_no_across_table(suite_rows) -> N
     files = report.render(one_corruption, reference_learner="rment")
     assert "across.csv" not in files
     assert "## Across environments" not in files["README.md"].decode()
+
+
+def test_value_from_demonstrations_is_the_mean_score_minus_the_mean_control() -> None:
+    # Tasks score 0.5 and 1.0 (as above); controls of IQM 0.1 and 0.3: gains 0.4 and 0.7.
+    task_a = ([0.0, 0.5], constant(1.0, 0.0))
+    task_b = ([0.0, 0.5], constant(1.0, 1.0))
+    gain = mean_robustness_gain([task_a, task_b], constant(0.1, 0.3), seed=0, reps=REPS)
+    assert (gain.value, gain.low, gain.high) == pytest.approx((0.55, 0.55, 0.55))
+    noisy_control = [np.array([0.0, 0.1, 0.2]), np.full(3, 0.3)]
+    gain = mean_robustness_gain([task_a, task_b], noisy_control, seed=0, reps=2000)
+    assert gain.value == pytest.approx(0.55)
+    # Only the first control varies: its IQM lies in [0, 0.2], the mean gain in [0.45, 0.65].
+    assert 0.45 - 1e-12 <= gain.low < 0.55 < gain.high <= 0.65 + 1e-12
+    with pytest.raises(ValueError, match="one control per task"):
+        mean_robustness_gain([task_a, task_b], constant(0.1), seed=0)
+
+
+def test_the_across_table_shows_the_value_where_every_board_has_a_control(make_row) -> None:
+    cases = {
+        ("acrobot", "action-flip", "rment"): 0.6,
+        ("mountaincar", "action-flip", "rment"): 0.2,
+        ("acrobot", "action-flip", "bc"): 0.0,
+        ("mountaincar", "action-flip", "bc"): 0.4,
+    }
+    control = {("acrobot", "rment"): 0.1, ("mountaincar", "rment"): 0.3, ("acrobot", "bc"): 0.5}
+    rows = rows_of(make_row, cases) + [
+        make_row(
+            env=env,
+            label=label,
+            corruption="random",
+            n_clean=0,
+            n_corrupted=10,
+            seed=seed,
+            normalized=value,
+        )  # fmt: skip
+        for (env, label), value in control.items()
+        for seed in range(3)
+    ]
+    leaderboard = aggregate(parse_rows(rows, "t"), reference_learner="rment")
+    (bc, rment) = leaderboard.across
+    # Scores 0.8 and 0.6 minus controls 0.1 and 0.3; bc has no mountaincar control.
+    assert rment.value.value == pytest.approx((0.7 + 0.3) / 2)
+    assert math.isnan(bc.value.value) and bc.score.value == pytest.approx(0.6)
+    readme = report.render(rows, reference_learner="rment")["README.md"].decode()
+    assert "Value from demonstrations across environments" in readme
+    assert "| action-flip | 2 | `rment` | — | **0.50 [0.50, 0.50]** |" in readme
