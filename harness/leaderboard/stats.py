@@ -14,7 +14,9 @@
   half, the Mann-Whitney U statistic divided by ``m * n``), averaged over tasks.
 
 The robustness score is this project's summary of a return-vs-corruption
-curve; see :func:`robustness_score`. The value from demonstrations compares a
+curve; see :func:`robustness_score`. Its mean over tasks
+(:func:`mean_robustness_score`) is rliable's aggregate over tasks: one
+stratified bootstrap over every task and level. The value from demonstrations compares a
 score with the same learner's information-free control
 (:func:`iqm_difference`, :func:`robustness_gain`).
 
