@@ -117,26 +117,35 @@ def test_box_options_are_checked() -> None:
 
 
 @pytest.mark.parametrize("m", ["auto", 7, "crossfit"])
-def test_feature_choice_auto_picks_the_linear_map_for_a_linear_expert(m) -> None:
+def test_box_feature_choice_auto_is_the_tasks_map_and_linear_forces_the_linear_one(m) -> None:
     import dataclasses
 
     from harness.features import RBFFeatures
 
-    # A coarse 2 x 2 RBF grid cannot express the linear mean; trust is still
-    # decided with it (the task's map), the policy's map by held-out likelihood.
+    # The task's map is a coarse 2 x 2 RBF grid. With Box actions "auto" takes
+    # it, for trust and policy alike, with no held-out choice (that choice took
+    # the worse map in closed loop on Hopper); feature_choice="linear" gives the
+    # linear map, which recovers a linear expert's mean.
     task = dataclasses.replace(_task(), features=RBFFeatures(per_dim=2))
     options = {"M": "auto", "trust": "crossfit"} if m == "crossfit" else {"M": m}
     demos = _demos(7, 3, seed=0)
-    result = RMENT({**options, "feature_choice": "auto"}).fit(demos, task, seed=0)
-    diagnostics = result.diagnostics
-    assert diagnostics["trust_features"] == "task" and diagnostics["features"] == "linear"
-    assert diagnostics["feature_scores"]["linear"] > diagnostics["feature_scores"]["task"]
-    np.testing.assert_allclose(result.weights, [1 / 7] * 7 + [0.0] * 3, atol=1e-12)
-    probe = np.random.default_rng(5).uniform(-0.9, 0.9, size=(200, 2)).astype(np.float32)
-    greedy, _ = result.policy.predict(probe, deterministic=True)
-    np.testing.assert_allclose(greedy, np.c_[probe, np.ones(200)] @ TRUE_W, atol=0.02)
+    auto = RMENT({**options, "feature_choice": "auto"}).fit(demos, task, seed=0)
+    assert (auto.diagnostics["trust_features"], auto.diagnostics["features"]) == ("task", "task")
+    assert auto.diagnostics["feature_scores"] == {}
+    np.testing.assert_allclose(auto.weights, [1 / 7] * 7 + [0.0] * 3, atol=1e-12)
     forced = RMENT({**options, "feature_choice": "task"}).fit(demos, task, seed=0)
-    assert forced.diagnostics["features"] == "task"
+    np.testing.assert_array_equal(forced.weights, auto.weights)
+    np.testing.assert_array_equal(forced.policy.params.mean_map, auto.policy.params.mean_map)
+
+    linear = RMENT({**options, "feature_choice": "linear"}).fit(demos, task, seed=0)
+    assert (linear.diagnostics["trust_features"], linear.diagnostics["features"]) == (
+        "linear",
+        "linear",
+    )
+    np.testing.assert_allclose(linear.weights, [1 / 7] * 7 + [0.0] * 3, atol=1e-12)
+    probe = np.random.default_rng(5).uniform(-0.9, 0.9, size=(200, 2)).astype(np.float32)
+    greedy, _ = linear.policy.predict(probe, deterministic=True)
+    np.testing.assert_allclose(greedy, np.c_[probe, np.ones(200)] @ TRUE_W, atol=0.02)
 
 
 @pytest.mark.parametrize("m", ["auto", 7])

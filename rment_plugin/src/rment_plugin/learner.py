@@ -43,9 +43,9 @@ closed-form inner fit, a covariance floor (``floor``), the bounds rule
 ``bounds`` (``"clip"``, the default, or ``"squash"``) and, for
 ``M = "auto"``, the in-sample rule with the uniform density over the action
 box as chance (``trust = "auto"`` picks it there; the cross-fitted rule runs
-on it too, and measured worse). ``feature_choice = "auto"`` compares the
-held-out Gaussian likelihood of the trusted demonstrations, and the final
-policy is fitted on the chosen map with kernels ``widen`` times wider.
+on it too, and measured worse). ``feature_choice = "auto"`` takes the
+task's map there (the held-out likelihood chose the worse map in closed
+loop), and the final policy is fitted on it with kernels ``widen`` times wider.
 """
 
 from __future__ import annotations
@@ -124,8 +124,10 @@ class RMENTOptions:
             the development seeds 100-101 the cross-fitted rule dropped clean
             Pendulum demonstrations, 4 of 20 at k = 4 flipped, normalized
             0.72 against 0.97). Ignored when ``M`` is given.
-        feature_choice: ``"auto"`` (the candidate map with the best held-out
-            likelihood on the trusted demonstrations, :mod:`rment_plugin.choice`),
+        feature_choice: ``"auto"`` (with discrete actions the candidate map
+            with the best held-out likelihood on the trusted demonstrations,
+            :mod:`rment_plugin.choice`; with ``Box`` actions the task's map,
+            which measured better in closed loop, see :func:`_candidate_maps`),
             ``"task"`` (the task's default map) or ``"linear"`` (the
             standardized observation with a bias).
         length: How a demonstration's length enters ``M = "auto"`` with
@@ -647,14 +649,22 @@ class RMENT(Learner):
 def _candidate_maps(task: Task, options: RMENTOptions) -> dict[str, FeatureMap]:
     """The state maps RM-ENT may use, by name: the given one, else :func:`candidates`.
 
-    A ``Box`` task without a default map gets the linear map (the Gaussian
-    policy is then linear in the state); a discrete one is an error there.
+    With ``Box`` actions ``feature_choice = "auto"`` is the task's map when it
+    has one, with no held-out choice: in closed loop the held-out likelihood
+    chose the map that did worse on Hopper (development seeds 100-104: the
+    linear map, 0.22 normalized, against the task's 1.04), and the task's map
+    did worse where it lost the choice, by less (LunarLanderContinuous: 0.84
+    against 0.98). A ``Box`` task without a default map gets the linear map
+    (the Gaussian policy is then linear in the state); a discrete one is an
+    error there.
     """
     if options.features is not None:
         return {"given": options.features}
     box = isinstance(task.action_space, gym.spaces.Box)
-    if box and options.feature_choice == "task" and task.features is None:
-        return {"linear": LinearFeatures()}
+    if box and options.feature_choice in ("auto", "task"):
+        if task.features is None:
+            return {"linear": LinearFeatures()}
+        return {"task": task.features}
     return candidates(task, options.feature_choice)
 
 
