@@ -127,7 +127,7 @@ class RMENTOptions:
         feature_choice: ``"auto"`` (with discrete actions the candidate map
             with the best held-out likelihood on the trusted demonstrations,
             :mod:`rment_plugin.choice`; with ``Box`` actions the task's map,
-            which measured better in closed loop, see :func:`_candidate_maps`),
+            which measured better in closed loop: rment_plugin/README.md),
             ``"task"`` (the task's default map) or ``"linear"`` (the
             standardized observation with a bias).
         length: How a demonstration's length enters ``M = "auto"`` with
