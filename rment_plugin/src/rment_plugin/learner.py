@@ -433,7 +433,8 @@ class RMENT(Learner):
         trusted demonstrations' states and the weights chosen again until the
         trusted set repeats (at most ``MAX_SOLVES`` times). The weights are
         chosen with the trust map (:func:`_trust_map_name`); the policy's map
-        is then chosen on the trusted demonstrations only, so corrupted ones
+        (with ``Box`` actions the one candidate of :func:`_candidate_maps`) is
+        then fitted to the trusted demonstrations only, so corrupted ones
         never sway it.
         """
         options: RMENTOptions = self.options
@@ -495,7 +496,8 @@ class RMENT(Learner):
         """``M = "auto"`` by the cross-fitted rule (:mod:`rment_plugin.trust`), Gaussian model.
 
         Trust is decided with the trust map (:func:`_trust_map_name`) and the
-        policy's map chosen on the trusted demonstrations.
+        policy's map (the one candidate of :func:`_candidate_maps`) fitted to
+        the trusted demonstrations.
         """
         options: RMENTOptions = self.options
         settings = options.trust_settings(model)
