@@ -163,8 +163,8 @@ class RMENTOptions:
         widen: ``Box`` actions only: the policy is fitted on the chosen map
             with kernels this many times wider
             (:meth:`harness.features.FeatureMap.widened`; 1 keeps it; a map
-            given as ``features`` is used as given). Trust and the choice of
-            map are still decided with the task's own maps. A policy fitted
+            given as ``features`` is used as given). Trust is still decided
+            with the task's own map. A policy fitted
             to ten demonstrations meets states they never visited, where a
             narrow kernel falls back to the constant: on the development
             seeds 100-112 (``benchmarks/results/rment-dev-choices/``, 10 clean,
@@ -172,11 +172,9 @@ class RMENTOptions:
             policy's mean go from 40 of 650 to none with twice the Fourier
             bandwidth (mean normalized 0.90 to 0.985; 4 times: 0.94). Neither
             of the data-only ways to get there works: the held-out
-            likelihood prefers the narrow map on Pendulum (so the choice
-            cannot find the wider one) and picks a wide Fourier map over the
-            better linear one on LunarLanderContinuous, and trust decided
-            with the wider map drops clean Pendulum demonstrations (39 of 50
-            kept).
+            likelihood prefers the narrow map on Pendulum (so it cannot
+            choose the width), and trust decided with the wider map drops
+            clean Pendulum demonstrations (39 of 50 kept).
 
     """
 
@@ -393,9 +391,9 @@ class RMENT(Learner):
                 policy_weights = weights
             chosen = maps[diagnostics["features"]]
             wide = chosen if options.features is not None else chosen.widened(options.widen)
-            # Only the final policy gets the wider kernels: with them, trust and
-            # the held-out choice both measured worse (``widen``). A map without
-            # a width (the linear one) is already fitted to the trusted states.
+            # Only the final policy gets the wider kernels: trust decided with
+            # them measured worse (``widen``). A map without a width (the linear
+            # one) is already fitted to the trusted states.
             if wide != chosen:
                 trusted = _subset(demos, np.asarray(weights) > 0)
                 policy_map = wide.fit(stack_observations(trusted))
