@@ -77,8 +77,8 @@ def test_dry_run_prints_the_cpu_time_left_by_label(tmp_path, capsys):
         f"8 of 10 jobs to run into {store}.",
         "CPU time left, each job taken at the median CPU time of the ok rows of its "
         f"environment and label in {store}:",
-        f"  sweep-fake            8 jobs  {3 * median / 3600:.1f} CPU-hours "
-        "(+5 jobs with no such row)",
+        f"  sweep-fake            8 jobs  {3 * median / 3600:.1f} CPU-hours for 3, "
+        "5 with no such row",
         f"  total: {3 * median / 3600:.1f} CPU-hours, and 5 jobs with no such row to "
         "measure them by.",
     ]

@@ -199,7 +199,7 @@ def _print_estimate(
             hours = "no such row"
         else:
             hours = f"{e.cpu_seconds / 3600:.1f} CPU-hours"
-            hours += f" (+{unmeasured} jobs with no such row)" if unmeasured else ""
+            hours += f" for {e.measured_jobs}, {unmeasured} with no such row" if unmeasured else ""
         print(f"  {e.label:<16} {e.jobs:>6} jobs  {hours}")
     total = sum(e.cpu_seconds for e in estimates)
     unmeasured = sum(e.jobs - e.measured_jobs for e in estimates)
