@@ -5,7 +5,9 @@
   robustness score and the probability of improvement (rliable's methods).
 * :mod:`harness.leaderboard.aggregate`: rows to boards (environment x corruption),
   cells, scores, detection, cost.
-* :mod:`harness.leaderboard.tables`: Markdown, CSV and JSON text.
+* :mod:`harness.leaderboard.across`: each learner's scores averaged over environments.
+* :mod:`harness.leaderboard.tables`: Markdown tables, for people.
+* :mod:`harness.leaderboard.records`: CSV files and the JSON document, for programs.
 * :mod:`harness.leaderboard.plots`: return-vs-corruption PNGs.
 * :mod:`harness.leaderboard.report`: a suite's leaderboard directory.
 """

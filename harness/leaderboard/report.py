@@ -35,8 +35,8 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from harness.leaderboard import plots, tables
-from harness.leaderboard.aggregate import Board, Leaderboard, aggregate
+from harness.leaderboard import plots, records, tables
+from harness.leaderboard.aggregate import Board, Leaderboard, aggregate, options_text
 from harness.leaderboard.rows import parse_rows
 from harness.leaderboard.stats import DEFAULT_REPS, SHARE_RANGE
 from harness.sweep.row import rows_csv
@@ -116,7 +116,7 @@ def _board_markdown(board: Board, slug: str, reference: str) -> str:
     parts = [
         f"# {tables.board_title(board)}",
         "",
-        f"Corruption options: `{tables.options_text(board.corruption_options)}`. "
+        f"Corruption options: `{options_text(board.corruption_options)}`. "
         f"{_STATISTICS} {_ROBUSTNESS}",
         "",
         tables.returns_markdown(board),
@@ -159,7 +159,7 @@ def _setup_markdown(leaderboard: Leaderboard) -> str:
                 f"`{i.label}`",
                 i.learner,
                 f"{i.distribution} {i.version}".strip() or tables.MISSING,
-                f"`{tables.options_text(i.options)}`",
+                f"`{options_text(i.options)}`",
             ]
             for i in leaderboard.learners
         ],
@@ -272,7 +272,7 @@ def _readme(leaderboard: Leaderboard, slugs: list[str], reference: str, flags: s
         f"- {_link(f'Probability of improvement of {reference}', 'improvement.md')}",
         f"- {_link('Cost: fit seconds and environment steps', 'cost.md')}",
     ]
-    data = [*tables.csv_files(leaderboard), "leaderboard.json", ROWS_FILE]
+    data = [*records.csv_files(leaderboard), "leaderboard.json", ROWS_FILE]
     lines += [
         "- Data: " + ", ".join(_link(name, name) for name in data),
         "",
@@ -314,7 +314,7 @@ def render(
             "" if reference_is_default else f" --reference {reference_learner}",
         ),
         ROWS_FILE: rows_csv(rows),
-        "leaderboard.json": tables.leaderboard_json(leaderboard),
+        "leaderboard.json": records.leaderboard_json(leaderboard),
     }
     for board, slug in zip(leaderboard.boards, slugs, strict=True):
         files[f"boards/{slug}.md"] = _board_markdown(board, slug, reference_learner)
@@ -348,8 +348,8 @@ def render(
         "the successful runs of every level and corruption.",
         tables.cost_markdown(leaderboard),
     )
-    for name, (records, header) in tables.csv_files(leaderboard).items():
-        files[name] = tables.records_csv(records(leaderboard), header)
+    for name, (make_records, header) in records.csv_files(leaderboard).items():
+        files[name] = records.records_csv(make_records(leaderboard), header)
     files[MARKER_FILE] = _marker(sorted(files))
     return {
         path: content if isinstance(content, bytes) else content.encode("utf-8")

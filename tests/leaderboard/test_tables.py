@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from harness.leaderboard import tables
+from harness.leaderboard import records, tables
 from harness.leaderboard.aggregate import Level, aggregate
 from harness.leaderboard.rows import parse_rows
 from harness.leaderboard.stats import Interval
@@ -92,8 +92,8 @@ def test_board_slugs_add_clean_counts_only_when_needed(suite_rows, make_row) -> 
 
 
 def test_csv_files_hold_every_number_rounded(leaderboard) -> None:
-    records, header = tables.CSV_FILES["cells.csv"]
-    text = tables.records_csv(records(leaderboard), header)
+    make_records, header = records.CSV_FILES["cells.csv"]
+    text = records.records_csv(make_records(leaderboard), header)
     parsed = list(csv.DictReader(io.StringIO(text)))
     # 2 boards x 2 learners x 3 levels.
     assert len(parsed) == 12
@@ -105,15 +105,15 @@ def test_csv_files_hold_every_number_rounded(leaderboard) -> None:
         "0",
     )
     assert first["iqm"] == "1.0" and first["seeds"] == "[0, 1, 2]"
-    records, header = tables.CSV_FILES["detection.csv"]
-    detection = tables.records_csv(records(leaderboard), header).splitlines()
+    make_records, header = records.CSV_FILES["detection.csv"]
+    detection = records.records_csv(make_records(leaderboard), header).splitlines()
     # Nothing is corrupted or dropped at share 0: every metric is undefined (empty).
     assert detection[1] == "mountaincar,action-flip,4,0,0.0,rment,3,,,"
     assert detection[2] == "mountaincar,action-flip,4,2,0.333333,rment,3,1.0,0.833333,0.9"
 
 
 def test_json_holds_boards_records_and_provenance(leaderboard) -> None:
-    document = json.loads(tables.leaderboard_json(leaderboard))
+    document = json.loads(records.leaderboard_json(leaderboard))
     assert document["suite"] == "test"
     assert document["references"] == [{"env": "mountaincar", "random": -200.0, "expert": -100.0}]
     assert [b["ranking"] for b in document["boards"]] == [["rment", "bc"], ["rment", "bc"]]
