@@ -16,7 +16,7 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 from harness.leaderboard.aggregate import Control, Leaderboard, options_text
-from harness.leaderboard.stats import NAN_INTERVAL, SHARE_RANGE
+from harness.leaderboard.stats import NAN_INTERVAL, SHARE_RANGE, Interval
 from harness.leaderboard.tables import NORMALIZATION
 
 #: Decimals kept in CSV and JSON.
@@ -48,6 +48,15 @@ def number_or_text(value: Any) -> Any:
     return number(value) if isinstance(value, float) else value
 
 
+def _interval(key: str, interval: Interval, prefix: str = "") -> dict[str, float | None]:
+    """Return ``interval`` as rounded fields: ``key``, ``PREFIXci_low`` and ``PREFIXci_high``."""
+    return {
+        key: number(interval.value),
+        f"{prefix}ci_low": number(interval.low),
+        f"{prefix}ci_high": number(interval.high),
+    }
+
+
 def cells_records(leaderboard: Leaderboard) -> list[dict[str, Any]]:
     """Return a record per board, learner and level: IQM normalized return, raw return."""
     records = []
@@ -67,9 +76,7 @@ def cells_records(leaderboard: Leaderboard) -> list[dict[str, Any]]:
                         "learner": label,
                         "n": cell.n,
                         "failed": cell.failed,
-                        "iqm": number(cell.normalized.value),
-                        "ci_low": number(cell.normalized.low),
-                        "ci_high": number(cell.normalized.high),
+                        **_interval("iqm", cell.normalized),
                         "mean_return": number(cell.mean_return),
                         "seeds": list(cell.seeds),
                     }
@@ -86,9 +93,7 @@ def scores_records(leaderboard: Leaderboard) -> list[dict[str, Any]]:
             "n_clean": board.n_clean,
             "rank": rank,
             "learner": label,
-            "robustness": number(board.scores[label].value),
-            "ci_low": number(board.scores[label].low),
-            "ci_high": number(board.scores[label].high),
+            **_interval("robustness", board.scores[label]),
         }
         for board in leaderboard.boards
         for rank, label in enumerate(board.learners, start=1)
@@ -124,9 +129,7 @@ def improvement_records(leaderboard: Leaderboard) -> list[dict[str, Any]]:
             "n_clean": board.n_clean,
             "learner": imp.learner,
             "baseline": imp.baseline,
-            "probability": number(imp.probability.value),
-            "ci_low": number(imp.probability.low),
-            "ci_high": number(imp.probability.high),
+            **_interval("probability", imp.probability),
             "levels": imp.levels,
         }
         for board in leaderboard.boards
@@ -166,9 +169,7 @@ def _control_record(control: Control) -> dict[str, Any]:
         "n_corrupted": cell.level.n_corrupted,
         "n": cell.n,
         "failed": cell.failed,
-        "iqm": number(cell.normalized.value),
-        "ci_low": number(cell.normalized.low),
-        "ci_high": number(cell.normalized.high),
+        **_interval("iqm", cell.normalized),
         "mean_return": number(cell.mean_return),
         "seeds": list(cell.seeds),
     }
@@ -201,9 +202,7 @@ def value_records(leaderboard: Leaderboard) -> list[dict[str, Any]]:
                         "share": None if level is None else number(level.share),
                         "learner": label,
                         "measure": "robustness" if level is None else "cell",
-                        "value": number(value.value),
-                        "ci_low": number(value.low),
-                        "ci_high": number(value.high),
+                        **_interval("value", value),
                     }
                 )
     return records
@@ -218,12 +217,8 @@ def across_records(leaderboard: Leaderboard) -> list[dict[str, Any]]:
             "learner": a.learner,
             "boards": a.boards,
             "envs": list(a.envs),
-            "robustness": number(a.score.value),
-            "ci_low": number(a.score.low),
-            "ci_high": number(a.score.high),
-            "value": number(a.value.value),
-            "value_ci_low": number(a.value.low),
-            "value_ci_high": number(a.value.high),
+            **_interval("robustness", a.score),
+            **_interval("value", a.value, "value_"),
         }
         for a in leaderboard.across
     ]
