@@ -117,6 +117,31 @@ def test_several_suites_need_a_choice(suite_rows, make_row, tmp_path, capsys) ->
     assert "has no rows of suite 'nope'; it has other, test." in capsys.readouterr().err
 
 
+def test_a_subset_of_labels_is_a_leaderboard_of_its_own(suite_rows, rows_file, tmp_path, capsys):
+    out = tmp_path / "bc-only"
+    flags = ["leaderboard", "--rows", str(rows_file), "--out", str(out)]
+    assert main([*flags, "--labels", " bc,"]) == 0
+    kept = [row for row in suite_rows if row["label"] == "bc"]
+    assert 0 < len(kept) < len(suite_rows)
+    assert (out / "rows.csv").read_text() == rows_csv(kept)
+    document = json.loads((out / "leaderboard.json").read_text())
+    assert [learner["label"] for learner in document["learners"]] == ["bc"]
+    # Its rows.csv regenerates it without the flag, byte for byte.
+    again = tmp_path / "again"
+    assert main(["leaderboard", "--rows", str(out / "rows.csv"), "--out", str(again)]) == 0
+    assert _tree(again) == _tree(out)
+
+    capsys.readouterr()
+    assert main([*flags[:-1], str(tmp_path / "x"), "--labels", "bc,nope,rment"]) == 2
+    assert (
+        f"--labels: {rows_file} has no rows of label nope; it has bc, rment."
+        in capsys.readouterr().err
+    )
+    assert not (tmp_path / "x").exists()
+    assert main([*flags[:-1], str(tmp_path / "y"), "--labels", ","]) == 2
+    assert "has no rows of label (none given)" in capsys.readouterr().err
+
+
 def test_missing_rows_file_is_a_clear_error(tmp_path, capsys) -> None:
     assert main(["leaderboard", "--rows", str(tmp_path / "none.csv"), "--out", str(tmp_path)]) == 2
     assert f"No rows CSV at {tmp_path / 'none.csv'}." in capsys.readouterr().err

@@ -14,6 +14,7 @@ examples:
   harness leaderboard --store results/quick.sqlite --out leaderboards/quick
   harness leaderboard --rows leaderboards/quick/rows.csv --out leaderboards/quick
   cd leaderboards/paper && harness leaderboard --rows rows.csv --out .
+  harness leaderboard --store S.sqlite --labels rment,bc --out boards/rment-bc
 
 The same rows always give byte-identical files. DIR must be new, empty or a
 leaderboard directory (it holds a .harness-leaderboard marker); --force writes
@@ -30,6 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     source.add_argument("--store", type=Path, help="a results store (SQLite)")
     source.add_argument("--rows", type=Path, help="a CSV of raw rows (harness results export)")
     parser.add_argument("--suite", help="the suite to report, when the rows hold several")
+    parser.add_argument(
+        "--labels",
+        help="only these learner labels, comma-separated (default: every label of the suite)",
+    )
     parser.add_argument("--out", type=Path, required=True, help="the directory to write")
     parser.add_argument(
         "--reference",
@@ -70,6 +75,33 @@ def select_suite(rows: Sequence[dict[str, Any]], suite: str | None, source: str)
     return chosen
 
 
+def select_labels(rows: Sequence[dict[str, Any]], labels: str | None, source: str) -> list[dict]:
+    """Return the rows of the comma-separated learner ``labels``, or all rows when ``None``.
+
+    The leaderboard of a subset is a leaderboard of its own: its ``rows.csv``
+    holds only the chosen labels' rows, so it regenerates without the flag.
+
+    Raises:
+        ValueError: No label given, or one with no rows (the message lists those there are).
+
+    """
+    if labels is None:
+        return list(rows)
+    wanted = {name.strip() for name in labels.split(",")} - {""}
+    present = sorted({_label(row) for row in rows})
+    missing = sorted(wanted - set(present))
+    if not wanted or missing:
+        raise ValueError(
+            f"--labels: {source} has no rows of label {', '.join(missing) or '(none given)'}; "
+            f"it has {', '.join(present)}."
+        )
+    return [row for row in rows if _label(row) in wanted]
+
+
+def _label(row: dict[str, Any]) -> str:
+    return str(row.get("label") or row["learner"])
+
+
 def suite_reference(rows: Sequence[dict[str, Any]]) -> str | None:
     """Return the reference learner of the shipped suite the rows belong to, if it is shipped."""
     from harness.sweep.suites import list_suites, load_suite
@@ -93,7 +125,8 @@ def write_leaderboard(
         source: Where they come from, for messages.
         out: The directory to write.
         reference: The learner compared with the others; by default the
-            shipped suite's reference, else the learner of the first label.
+            shipped suite's reference if it has rows, else the learner of the
+            first label.
         force: Write into an existing directory that is not a leaderboard's.
 
     """
@@ -101,8 +134,8 @@ def write_leaderboard(
 
     report.check_out(out, force=force)
     default = suite_reference(rows)
-    if default is None:
-        first = min(rows, key=lambda row: (str(row.get("label") or row["learner"]), row["job_key"]))
+    if default is None or default not in {str(row["learner"]) for row in rows}:
+        first = min(rows, key=lambda row: (_label(row), row["job_key"]))
         default_reference, is_default = str(first["learner"]), False
     else:
         default_reference, is_default = default, True
@@ -129,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
         if not args.rows.is_file():
             raise FileNotFoundError(f"No rows CSV at {args.rows}.")
         rows = read_csv(args.rows)
-    rows = select_suite(rows, args.suite, source)
+    rows = select_labels(select_suite(rows, args.suite, source), args.labels, source)
     warn_unnormalized(rows)
     written = write_leaderboard(rows, source, args.out, args.reference, force=args.force)
     print(f"Wrote {len(written)} files from {len(rows)} rows of {source}: {args.out / 'README.md'}")
