@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from harness.cli.commands.leaderboard import suite_reference
+from harness.cli.commands.leaderboard import default_reference_of
 from harness.leaderboard import report
 from harness.leaderboard.rows import read_csv
 
@@ -19,20 +19,22 @@ def _committed() -> list[Path]:
     return sorted(path.parent for path in LEADERBOARDS.glob(f"*/{report.ROWS_FILE}"))
 
 
-def test_the_quick_and_paper_leaderboards_are_committed() -> None:
+def test_the_quick_paper_and_continuous_leaderboards_are_committed() -> None:
     committed = _committed()
-    assert LEADERBOARDS / "quick" in committed
-    assert LEADERBOARDS / "paper" in committed
+    for name in ("quick", "paper", "continuous"):
+        assert LEADERBOARDS / name in committed
 
 
 @pytest.mark.parametrize("folder", _committed(), ids=lambda path: path.name)
 def test_committed_leaderboard_regenerates_byte_for_byte(folder: Path) -> None:
     rows = read_csv(folder / report.ROWS_FILE)
+    # As `harness leaderboard` chooses it: the shipped suite's reference if it has rows.
+    reference, is_default = default_reference_of(rows)
     files = report.render(
         rows,
         source=str(folder / report.ROWS_FILE),
-        # As `harness leaderboard` chooses it: the shipped suite's reference.
-        reference_learner=suite_reference(rows),
+        reference_learner=reference,
+        reference_is_default=is_default,
     )
     on_disk = sorted(
         str(p.relative_to(folder))

@@ -110,6 +110,19 @@ def suite_reference(rows: Sequence[dict[str, Any]]) -> str | None:
     return load_suite(name).reference if name in list_suites() else None
 
 
+def default_reference_of(rows: Sequence[dict[str, Any]]) -> tuple[str, bool]:
+    """Return the learner compared with the others by default, and whether it is the suite's.
+
+    The shipped suite's reference when it has rows, else the learner of the
+    first label (the README's regeneration command then names it).
+    """
+    reference = suite_reference(rows)
+    if reference is not None and reference in {str(row["learner"]) for row in rows}:
+        return reference, True
+    first = min(rows, key=lambda row: (_label(row), row["job_key"]))
+    return str(first["learner"]), False
+
+
 def write_leaderboard(
     rows: Sequence[dict[str, Any]],
     source: str,
@@ -133,12 +146,7 @@ def write_leaderboard(
     from harness.leaderboard import report
 
     report.check_out(out, force=force)
-    default = suite_reference(rows)
-    if default is None or default not in {str(row["learner"]) for row in rows}:
-        first = min(rows, key=lambda row: (_label(row), row["job_key"]))
-        default_reference, is_default = str(first["learner"]), False
-    else:
-        default_reference, is_default = default, True
+    default_reference, is_default = default_reference_of(rows)
     chosen = reference or default_reference
     files = report.render(
         rows,
