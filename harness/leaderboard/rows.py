@@ -188,7 +188,7 @@ def parse_row(row: Mapping[str, Any], where: str) -> Run:
         suite=p["suite"],
         env=p["env"],
         learner=p["learner"],
-        label=p["label"] or p["learner"],
+        label=label_of(p),
         learner_options=p["learner_options"] or {},
         corruption=p["corruption"],
         corruption_options=p["corruption_options"] or {},
@@ -244,6 +244,11 @@ def read_store(path: str | Path) -> list[dict[str, Any]]:
     from harness.sweep.store import read_rows
 
     return read_rows(path, decode=False)
+
+
+def label_of(row: Mapping[str, Any]) -> str:
+    """Return a raw row's learner label: its ``label``, else (rows without one) its learner."""
+    return str(row.get("label") or row["learner"])
 
 
 def suites_of(rows: Iterable[Mapping[str, Any]]) -> list[str]:

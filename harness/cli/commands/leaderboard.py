@@ -85,21 +85,19 @@ def select_labels(rows: Sequence[dict[str, Any]], labels: str | None, source: st
         ValueError: No label given, or one with no rows (the message lists those there are).
 
     """
+    from harness.leaderboard.rows import label_of
+
     if labels is None:
         return list(rows)
     wanted = {name.strip() for name in labels.split(",")} - {""}
-    present = sorted({_label(row) for row in rows})
-    missing = sorted(wanted - set(present))
+    present = {label_of(row) for row in rows}
+    missing = sorted(wanted - present)
     if not wanted or missing:
         raise ValueError(
             f"--labels: {source} has no rows of label {', '.join(missing) or '(none given)'}; "
-            f"it has {', '.join(present)}."
+            f"it has {', '.join(sorted(present))}."
         )
-    return [row for row in rows if _label(row) in wanted]
-
-
-def _label(row: dict[str, Any]) -> str:
-    return str(row.get("label") or row["learner"])
+    return [row for row in rows if label_of(row) in wanted]
 
 
 def suite_reference(rows: Sequence[dict[str, Any]]) -> str | None:
@@ -116,10 +114,12 @@ def default_reference_of(rows: Sequence[dict[str, Any]]) -> tuple[str, bool]:
     The shipped suite's reference when it has rows, else the learner of the
     first label (the README's regeneration command then names it).
     """
+    from harness.leaderboard.rows import label_of
+
     reference = suite_reference(rows)
     if reference is not None and reference in {str(row["learner"]) for row in rows}:
         return reference, True
-    first = min(rows, key=lambda row: (_label(row), row["job_key"]))
+    first = min(rows, key=lambda row: (label_of(row), row["job_key"]))
     return str(first["learner"]), False
 
 

@@ -30,8 +30,10 @@ def _summary(rows: list[dict]) -> None:
     from rich.console import Console
     from rich.table import Table
 
+    from harness.leaderboard.rows import label_of
+
     counts: Counter[tuple[str, str, str, str]] = Counter(
-        (r["suite"], r["env"], r["label"] or r["learner"], r["status"]) for r in rows
+        (r["suite"], r["env"], label_of(r), r["status"]) for r in rows
     )
     groups = sorted({key[:3] for key in counts})
     table = Table(title=f"{len(rows)} jobs", title_justify="left")
