@@ -38,7 +38,7 @@ from harness.features import FourierFeatures, LinearFeatures
 from rment_plugin.choice import choose_features
 from rment_plugin.data import stack_box_demos
 from rment_plugin.gaussian import GaussianModel
-from rment_plugin.learner import RMENTOptions
+from rment_plugin.options import RMENTOptions
 
 OUT = Path("benchmarks/results/rment-dev-choices/fourier-bandwidth/rows.jsonl")
 

@@ -3,6 +3,8 @@
 * :mod:`harness.leaderboard.rows`: reading rows from a results store or its CSV export.
 * :mod:`harness.leaderboard.stats`: IQM, stratified-bootstrap intervals, the
   robustness score and the probability of improvement (rliable's methods).
+* :mod:`harness.leaderboard.boards`: what a leaderboard holds (boards, cells,
+  controls, costs), as frozen dataclasses.
 * :mod:`harness.leaderboard.aggregate`: rows to boards (environment x corruption),
   cells, scores, detection, cost.
 * :mod:`harness.leaderboard.across`: each learner's scores averaged over environments.

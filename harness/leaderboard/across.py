@@ -26,7 +26,7 @@ from harness.leaderboard import stats
 from harness.leaderboard.stats import NAN_INTERVAL, Interval
 
 if TYPE_CHECKING:
-    from harness.leaderboard.aggregate import Board
+    from harness.leaderboard.boards import Board
 
 #: The group of every board, whatever its corruption.
 ALL = "all"

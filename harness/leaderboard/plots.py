@@ -19,7 +19,7 @@ from collections.abc import Sequence
 import matplotlib
 from matplotlib.figure import Figure
 
-from harness.leaderboard.aggregate import Board
+from harness.leaderboard.boards import Board
 from harness.leaderboard.stats import SHARE_RANGE
 from harness.leaderboard.tables import board_title
 

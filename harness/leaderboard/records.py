@@ -1,6 +1,6 @@
 """Leaderboard data for programs: the CSV files and the JSON document.
 
-Pure functions of a :class:`~harness.leaderboard.aggregate.Leaderboard`: the
+Pure functions of a :class:`~harness.leaderboard.boards.Leaderboard`: the
 same numbers always give the same text. Every aggregated number keeps six
 decimals, with an empty field (CSV) or ``null`` (JSON) where it is undefined;
 the Markdown tables for people are :mod:`harness.leaderboard.tables`.
@@ -15,7 +15,8 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import Any
 
-from harness.leaderboard.aggregate import Control, Leaderboard, options_text
+from harness.leaderboard.aggregate import options_text
+from harness.leaderboard.boards import Control, Leaderboard
 from harness.leaderboard.stats import NAN_INTERVAL, SHARE_RANGE, Interval
 from harness.leaderboard.tables import NORMALIZATION
 

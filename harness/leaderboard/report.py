@@ -36,7 +36,8 @@ from pathlib import Path
 from typing import Any
 
 from harness.leaderboard import plots, records, tables
-from harness.leaderboard.aggregate import Board, Leaderboard, aggregate, options_text
+from harness.leaderboard.aggregate import aggregate, options_text
+from harness.leaderboard.boards import Board, Leaderboard
 from harness.leaderboard.rows import parse_rows
 from harness.leaderboard.stats import DEFAULT_REPS, SHARE_RANGE
 from harness.sweep.row import rows_csv

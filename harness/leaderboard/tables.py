@@ -1,6 +1,6 @@
 """Leaderboard tables in Markdown, for people to read.
 
-Pure functions of a :class:`~harness.leaderboard.aggregate.Leaderboard`: the
+Pure functions of a :class:`~harness.leaderboard.boards.Leaderboard`: the
 same numbers always give the same text, rounded for reading (two decimals for
 normalized scores). The same numbers for programs, unrounded to six decimals,
 are :mod:`harness.leaderboard.records`.
@@ -12,12 +12,7 @@ import math
 from collections.abc import Iterable, Sequence
 
 from harness.leaderboard.across import AcrossScore
-from harness.leaderboard.aggregate import (
-    Board,
-    Cell,
-    Leaderboard,
-    Level,
-)
+from harness.leaderboard.boards import Board, Cell, Leaderboard, Level
 from harness.leaderboard.stats import NAN_INTERVAL, SHARE_RANGE, Interval
 
 #: Shown where a number is undefined or a learner did not run.

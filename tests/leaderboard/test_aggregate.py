@@ -7,7 +7,8 @@ import re
 
 import pytest
 
-from harness.leaderboard.aggregate import Level, aggregate
+from harness.leaderboard.aggregate import aggregate
+from harness.leaderboard.boards import Level
 from harness.leaderboard.rows import parse_rows
 
 REPS = 300

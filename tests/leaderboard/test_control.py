@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from harness.leaderboard import report
-from harness.leaderboard.aggregate import Level, MixedSettingsError, aggregate
+from harness.leaderboard.aggregate import MixedSettingsError, aggregate
+from harness.leaderboard.boards import Level
 from harness.leaderboard.rows import parse_rows, read_csv
 
 REPS = 300

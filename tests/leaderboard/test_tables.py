@@ -9,7 +9,8 @@ import json
 import pytest
 
 from harness.leaderboard import records, tables
-from harness.leaderboard.aggregate import Level, aggregate
+from harness.leaderboard.aggregate import aggregate
+from harness.leaderboard.boards import Level
 from harness.leaderboard.rows import parse_rows
 from harness.leaderboard.stats import Interval
 

@@ -12,7 +12,8 @@ import pytest
 
 from harness import plugins
 from harness.options import OptionError
-from rment_plugin.learner import RMENT, RMENTOptions
+from rment_plugin.learner import RMENT
+from rment_plugin.options import RMENTOptions
 from rment_plugin.policy import LogLinearPolicy
 
 

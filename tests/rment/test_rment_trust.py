@@ -346,7 +346,8 @@ def _grid_adversary(seed: int, k: int) -> tuple[StackedDemos, np.ndarray, TrustS
     from harness import plugins
     from harness.demos import generate
     from rment_plugin.data import stack_demos, stack_observations
-    from rment_plugin.learner import RMENTOptions, _candidate_maps
+    from rment_plugin.learner import _candidate_maps
+    from rment_plugin.options import RMENTOptions
 
     spec = plugins.get_env("gridworld")
     clean = generate(spec, 10, seed=seed)
