@@ -66,8 +66,9 @@ def main(argv: list[str] | None = None) -> int:
         f"normalized = (R - R_random) / (R_expert - R_random), greedy, {args.episodes} "
         f"episodes; seeds {args.seeds}; medians of fit time, means of return"
     )
+    width = max(12, *(len(env) for env in args.envs))
     header = (
-        f"{'env':12} {'rment s':>8} {'bc s':>8} {'speedup':>8} {'rment norm':>10} "
+        f"{'env':{width}} {'rment s':>8} {'bc s':>8} {'speedup':>8} {'rment norm':>10} "
         f"{'bc norm':>8} {'diff':>7}  verdict"
     )
     print(header)
@@ -82,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         speedup = t_bc / t_rment
         ok = speedup >= SPEEDUP_GOAL and n_rment >= n_bc - args.tolerance
         print(
-            f"{env:12} {t_rment:8.2f} {t_bc:8.2f} {speedup:7.1f}x {n_rment:10.3f} "
+            f"{env:{width}} {t_rment:8.2f} {t_bc:8.2f} {speedup:7.1f}x {n_rment:10.3f} "
             f"{n_bc:8.3f} {n_rment - n_bc:+7.3f}  {'pass' if ok else 'FAIL'}"
         )
     return 0
