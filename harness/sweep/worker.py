@@ -11,6 +11,7 @@ raises, an option that does not convert, a budget overrun) becomes a row with
 from __future__ import annotations
 
 import copy
+import ctypes
 import importlib
 import json
 import time
@@ -64,6 +65,28 @@ def _cached(key: tuple, make: Callable[[], Demonstrations]) -> Demonstrations:
     return copy.deepcopy(_datasets[key])
 
 
+#: glibc ``mallopt`` settings of a worker process: keep up to 64 MB of freed
+#: heap (``M_TRIM_THRESHOLD``, -1), grow it 16 MB at a time (``M_TOP_PAD``, -2)
+#: and serve allocations below 32 MB from it (``M_MMAP_THRESHOLD``, -3). With
+#: glibc's defaults TRPO's batch tensors give their pages back to the kernel
+#: after every update and fault them in again: a FEM job on fixed-horizon
+#: MountainCar took 1.7 M page faults and 7 s of system time, 39 k and 0.4 s
+#: with these, 6% less CPU time in all (3% on Hopper; BCND unchanged;
+#: ``benchmarks/results/worker-allocator/``). Only where memory comes from
+#: changes, not what is computed: the rows are identical.
+MALLOC_SETTINGS = ((-1, 64 << 20), (-2, 16 << 20), (-3, 32 << 20))
+
+
+def keep_freed_memory() -> None:
+    """Apply :data:`MALLOC_SETTINGS` to this process; a no-op where the C library is not glibc."""
+    try:
+        mallopt = ctypes.CDLL(None).mallopt  # the C library this Python runs on
+    except (OSError, AttributeError):
+        return  # macOS, musl: their allocators keep their own defaults
+    for parameter, value in MALLOC_SETTINGS:
+        mallopt(parameter, value)
+
+
 def warm_up() -> None:
     """Import :data:`HEAVY_MODULES`."""
     for module in HEAVY_MODULES:
@@ -76,6 +99,7 @@ def run_job(job: Job) -> dict[str, Any]:
     The same job gives the same numbers in any process: every random choice
     is derived from ``job.seed``.
     """
+    keep_freed_memory()
     started_at, begin, cpu = now(), time.perf_counter(), time.process_time()
     timings: dict[str, float] = {}
     try:
