@@ -52,7 +52,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import gymnasium as gym
@@ -65,9 +65,10 @@ from harness.task import Task
 from rment_plugin.auto_m import solve_auto
 from rment_plugin.choice import candidates, choose_features
 from rment_plugin.crossfit import demo_weights
-from rment_plugin.data import stack_box_demos, stack_demos, stack_observations
+from rment_plugin.data import StackedDemos, stack_box_demos, stack_demos, stack_observations
 from rment_plugin.gaussian import GaussianModel
 from rment_plugin.likelihood import WeightedMaxEnt
+from rment_plugin.model import MAX_ENT, PolicyModel
 from rment_plugin.options import RMENTOptions
 from rment_plugin.policy import GaussianPolicy, LogLinearPolicy
 from rment_plugin.solver import BLAS_THREADS, solve_top_m
@@ -119,7 +120,8 @@ class RMENT(Learner):
         mass = options.trusted_mass(len(demos))
         with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
             if mass is None and options.trust_rule(box=False) == "crossfit":
-                fitted = self._crossfit(demos, maps, n_actions, seed=seed)
+                stack = functools.partial(stack_demos, demos, n_actions=n_actions)
+                fitted = self._crossfit(demos, maps, next(iter(maps)), stack, MAX_ENT, seed=seed)
             else:
                 fitted = self._paper_problem(demos, maps, n_actions, mass, seed=seed)
         weights, policy_map, policy_weights, diagnostics = fitted
@@ -161,8 +163,9 @@ class RMENT(Learner):
         mass = options.trusted_mass(len(demos))
         with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
             if mass is None and options.trust_rule(box=True) == "crossfit":
-                weights, policy_map, policy_weights, diagnostics = self._crossfit_box(
-                    demos, maps, model, seed=seed
+                stack = functools.partial(stack_box_demos, demos, low=model.low, high=model.high)
+                weights, policy_map, policy_weights, diagnostics = self._crossfit(
+                    demos, maps, _trust_map_name(maps), stack, model, seed=seed
                 )
             else:
                 weights, policy_map, diagnostics = self._box_problem(
@@ -263,26 +266,27 @@ class RMENT(Learner):
         }
         return weights, policy_map, diagnostics
 
-    def _crossfit_box(
+    def _crossfit(
         self,
         demos: Sequence[Trajectory],
         maps: dict[str, FeatureMap],
-        model: GaussianModel,
+        trust_name: str,
+        stack: Callable[[FeatureMap], StackedDemos],
+        model: PolicyModel,
         *,
         seed: int,
     ) -> tuple[np.ndarray, FeatureMap, np.ndarray, dict]:
-        """``M = "auto"`` by the cross-fitted rule (:mod:`rment_plugin.trust`), Gaussian model.
+        """``M = "auto"`` by the cross-fitted rule (:mod:`rment_plugin.trust`), with either model.
 
-        Trust is decided with the trust map (:func:`_trust_map_name`) and the
-        policy's map (the one candidate of :func:`_candidate_maps`) fitted to
-        the trusted demonstrations.
+        Trust is decided with the map ``trust_name`` (with discrete actions the
+        first candidate, the linear map when the observations are vectors: few
+        parameters, so its held-out scores are sharp, and cheap; with ``Box``
+        actions :func:`_trust_map_name`). The policy's map is then chosen on the
+        trusted demonstrations, where a corrupted majority cannot sway the choice.
         """
         options: RMENTOptions = self.options
-        settings = options.trust_settings(model)
-        stack = functools.partial(stack_box_demos, demos, low=model.low, high=model.high)
-        trust_name = _trust_map_name(maps)
         data = stack(maps[trust_name].fit(stack_observations(demos)))
-        trust = crossfit_trust(data, settings, seed=seed)
+        trust = crossfit_trust(data, options.trust_settings(model), seed=seed)
         trusted = trust.trusted
         m = float(trusted.sum())
         name, policy_map, choice_scores = choose_features(
@@ -295,54 +299,7 @@ class RMENT(Learner):
             "trust": "crossfit",
             "features": name,
             "feature_scores": choice_scores,
-            "trust_features": trust_name,
             "scores": (per_step + model.chance(data)).tolist(),
-            "gains": trust.gains.tolist(),
-            "split_gain": trust.split_gain,
-            "split_dropped": trust.split_dropped,
-            "rounds": trust.rounds,
-            "inner_fits": trust.inner_fits,
-            "n_select_features": data.n_features,
-        }
-        return (
-            trusted / m,
-            policy_map,
-            demo_weights(policy_data, trusted, options.length),
-            diagnostics,
-        )
-
-    def _crossfit(
-        self,
-        demos: Sequence[Trajectory],
-        maps: dict[str, FeatureMap],
-        n_actions: int,
-        *,
-        seed: int,
-    ) -> tuple[np.ndarray, FeatureMap, np.ndarray, dict]:
-        """``M = "auto"`` by the cross-fitted rule, with the feature map chosen on the trusted."""
-        options: RMENTOptions = self.options
-        settings = options.trust_settings()
-        # Trust is decided with the first candidate (the linear map when the
-        # observations are vectors: few parameters, so its held-out scores are
-        # sharp, and cheap); the policy's map is then chosen on the trusted
-        # demonstrations, where a corrupted majority cannot sway the choice.
-        stack = functools.partial(stack_demos, demos, n_actions=n_actions)
-        trust_name, trust_map = next(iter(maps.items()))
-        data = stack(trust_map.fit(stack_observations(demos)))
-        trust = crossfit_trust(data, settings, seed=seed)
-        trusted = trust.trusted
-        m = float(trusted.sum())
-        name, policy_map, choice_scores = choose_features(
-            demos, trusted, maps, stack, options.select_l2, options.length, seed=seed
-        )
-        policy_data = stack(policy_map)
-        per_step = trust.gains if options.length == "average" else trust.gains / data.lengths
-        diagnostics = {
-            "M": m,
-            "trust": "crossfit",
-            "features": name,
-            "feature_scores": choice_scores,
-            "scores": (per_step - math.log(n_actions)).tolist(),
             "gains": trust.gains.tolist(),
             "split_gain": trust.split_gain,
             "split_dropped": trust.split_dropped,

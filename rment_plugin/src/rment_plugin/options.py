@@ -8,14 +8,14 @@ trusted mass ``M``).
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 from harness.features import FeatureMap
 from harness.options import OptionError
 from rment_plugin.choice import CHOICES
 from rment_plugin.crossfit import LENGTH_RULES, FitSettings
-from rment_plugin.gaussian import BOUND_RULES, DEFAULT_FLOOR, GaussianModel
+from rment_plugin.gaussian import BOUND_RULES, DEFAULT_FLOOR
+from rment_plugin.model import MAX_ENT, PolicyModel
 from rment_plugin.solver import SearchSettings
 from rment_plugin.trust import SPLIT_TESTS, TrustSettings
 
@@ -202,11 +202,10 @@ class RMENTOptions:
             exact_limit=self.exact_limit,
         )
 
-    def trust_settings(self, model: GaussianModel | None = None) -> TrustSettings:
-        """The cross-fitted trust rule's settings; ``model`` replaces the discrete default."""
-        fit = FitSettings(l2=self.select_l2, length=self.length, folds=self.folds)
+    def trust_settings(self, model: PolicyModel = MAX_ENT) -> TrustSettings:
+        """The cross-fitted trust rule's settings for ``model`` (the discrete one by default)."""
         return TrustSettings(
-            fit=fit if model is None else dataclasses.replace(fit, model=model),
+            fit=FitSettings(l2=self.select_l2, length=self.length, folds=self.folds, model=model),
             evidence=self.evidence,
             split=self.split,
             split_test=self.split_test,
