@@ -81,8 +81,8 @@ def keep_freed_memory() -> None:
     """Apply :data:`MALLOC_SETTINGS` to this process; a no-op where the C library is not glibc."""
     try:
         mallopt = ctypes.CDLL(None).mallopt  # the C library this Python runs on
-    except (OSError, AttributeError):
-        return  # macOS, musl: their allocators keep their own defaults
+    except (OSError, AttributeError, TypeError):
+        return  # macOS, musl, Windows: their allocators keep their own defaults
     for parameter, value in MALLOC_SETTINGS:
         mallopt(parameter, value)
 
