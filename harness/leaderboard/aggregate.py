@@ -255,15 +255,18 @@ def _reference(env: str, runs: Sequence[Run]) -> Reference | None:
 
 def _learners(runs: Sequence[Run]) -> tuple[LearnerInfo, ...]:
     first: dict[str, Run] = {}
+    versions: dict[str, set[str]] = {}
     for run in runs:
         first.setdefault(run.label, run)
+        if run.learner_version:
+            versions.setdefault(run.label, set()).add(run.learner_version)
     return tuple(
         LearnerInfo(
             label,
             run.learner,
             run.learner_options,
             run.learner_distribution,
-            run.learner_version,
+            tuple(sorted(versions.get(label, ()))),
         )
         for label, run in sorted(first.items())
     )

@@ -211,7 +211,8 @@ class LearnerInfo:
         learner: Registry name.
         options: Options given in the suite.
         distribution: Distribution that provides it.
-        version: That distribution's version.
+        versions: That distribution's versions in the label's rows, sorted (several
+            when some rows were rerun with a newer version and others stand).
 
     """
 
@@ -219,7 +220,7 @@ class LearnerInfo:
     learner: str
     options: Mapping[str, Any]
     distribution: str
-    version: str
+    versions: tuple[str, ...]
 
 
 @dataclass(frozen=True)

@@ -387,7 +387,7 @@ def leaderboard_json(leaderboard: Leaderboard) -> str:
                 "learner": info.learner,
                 "options": json.loads(options_text(info.options)),
                 "distribution": info.distribution,
-                "version": info.version,
+                "versions": list(info.versions),
             }
             for info in leaderboard.learners
         ],

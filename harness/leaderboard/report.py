@@ -159,7 +159,7 @@ def _setup_markdown(leaderboard: Leaderboard) -> str:
             [
                 f"`{i.label}`",
                 i.learner,
-                f"{i.distribution} {i.version}".strip() or tables.MISSING,
+                f"{i.distribution} {', '.join(i.versions)}".strip() or tables.MISSING,
                 f"`{options_text(i.options)}`",
             ]
             for i in leaderboard.learners

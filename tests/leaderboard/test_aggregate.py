@@ -103,6 +103,17 @@ def test_costs_references_and_provenance(suite_rows) -> None:
     assert (leaderboard.runs, leaderboard.failed) == (30, 0)
 
 
+def test_a_label_rerun_in_part_lists_every_version_of_its_rows(suite_rows) -> None:
+    rows = [dict(r) for r in suite_rows]
+    rment = [r for r in rows if r["label"] == "rment"]
+    # The rows rerun with a newer version replace some old ones; the rest stand.
+    for row in rment[: len(rment) // 3]:
+        row["learner_version"] = "0.10.0"
+    leaderboard = aggregate(parse_rows(rows, "t"), reference_learner="rment", reps=REPS)
+    versions = {i.label: i.versions for i in leaderboard.learners}
+    assert versions == {"bc": ("0.1.0",), "rment": ("0.1.0", "0.10.0")}
+
+
 def test_a_new_learner_leaves_other_intervals_unchanged(suite_rows, make_row) -> None:
     before = _board(
         aggregate(parse_rows(suite_rows, "t"), reference_learner="rment", reps=REPS), "random"

@@ -81,7 +81,13 @@ def test_robust_is_fixed_horizon_with_controls_for_every_learner() -> None:
 
 
 def test_continuous_is_box_tasks_with_the_issues_cells() -> None:
-    jobs = load_suite("continuous").jobs()
+    everything = load_suite("continuous").jobs()
+    assert len(everything) == 2040
+    controls = [j for j in everything if j.is_control]
+    # One information-free control per environment, label and seed.
+    assert len(controls) == 4 * 6 * 5
+    assert {(j.n_clean, j.n_corrupted, j.corruption) for j in controls} == {(0, 10, "random")}
+    jobs = [j for j in everything if not j.is_control]
     assert len(jobs) == 1920
     assert {j.env for j in jobs} == {
         "pendulum", "mountaincar-continuous", "lunarlander-continuous", "hopper",
@@ -94,4 +100,4 @@ def test_continuous_is_box_tasks_with_the_issues_cells() -> None:
     rment = {dict(j.learner_options).get("feature_choice") for j in jobs if j.learner == "rment"}
     assert rment == {"auto"}
     assert len({j.seed for j in jobs}) == 5
-    assert len({j.key for j in jobs}) == len(jobs)
+    assert len({j.key for j in everything}) == len(everything)
