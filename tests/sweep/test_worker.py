@@ -133,3 +133,38 @@ def test_a_learner_over_its_step_budget_fails():
             "env_step_budget is 0."
         )
     )
+
+
+class _RecordingLibc:
+    """Stands in for the C library: records the ``mallopt`` calls a job makes."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[int, int]] = []
+
+    def mallopt(self, parameter: int, value: int) -> int:
+        self.calls.append((parameter, value))
+        return 1
+
+
+def test_a_job_sets_the_allocator_to_keep_freed_memory(monkeypatch):
+    from harness.sweep import worker
+
+    run_job(fake_job())  # imports done before ctypes.CDLL is replaced for everyone
+    libc = _RecordingLibc()
+    monkeypatch.setattr(worker.ctypes, "CDLL", lambda name: libc)
+    assert run_job(fake_job())["status"] == "ok"
+    # M_TRIM_THRESHOLD 64 MB, M_TOP_PAD 16 MB, M_MMAP_THRESHOLD 32 MB (glibc's malloc.h numbers).
+    assert libc.calls == [(-1, 64 * 2**20), (-2, 16 * 2**20), (-3, 32 * 2**20)]
+
+
+def test_a_job_runs_where_the_c_library_has_no_mallopt(monkeypatch):
+    from harness.sweep import worker
+
+    def no_glibc(name):
+        raise OSError("dlopen: not found")
+
+    run_job(fake_job())  # imports done before ctypes.CDLL is replaced for everyone
+    monkeypatch.setattr(worker.ctypes, "CDLL", no_glibc)
+    assert run_job(fake_job())["status"] == "ok"
+    monkeypatch.setattr(worker.ctypes, "CDLL", lambda name: object())  # a libc without mallopt
+    assert run_job(fake_job())["status"] == "ok"
