@@ -5,7 +5,8 @@ of RM-ENT (M chosen from the data and M = 10), BC and BCND over the seeds run
 (their number in brackets: a partial store has run some labels further), RM-ENT's
 detection AUROC, and how many corrupted demonstrations got weight 0 and how many
 clean ones were kept, summed over the seeds. It reads the store only, so it
-works on a partial run.
+works on a partial run. The suite's controls (no clean demonstration, 10
+random rollouts) are not 10 + k cells; the leaderboard shows them.
 
 Usage:
     harness run --suite continuous --learners rment,rment-m10,bc,bcnd --store S
@@ -31,7 +32,7 @@ def table(rows: list[dict]) -> str:
     """Return the markdown table of ``rows`` (ok rows of the continuous suite)."""
     cells: dict[tuple, dict[str, list[dict]]] = defaultdict(lambda: defaultdict(list))
     for row in rows:
-        if row["status"] == "ok" and row["label"] in LABELS:
+        if row["status"] == "ok" and row["label"] in LABELS and int(row["n_clean"]):
             key = (row["env"], row["corruption"], int(row["n_corrupted"]))
             cells[key][row["label"]].append(row)
     lines = [
