@@ -24,6 +24,7 @@ import numpy as np
 
 from harness.leaderboard.rows import read_store
 from harness.leaderboard.stats import iqm
+from harness.sweep.jobs import is_control
 
 LABELS = ("rment", "rment-m10", "bc", "bcnd")
 
@@ -32,7 +33,8 @@ def table(rows: list[dict]) -> str:
     """Return the markdown table of ``rows`` (ok rows of the continuous suite)."""
     cells: dict[tuple, dict[str, list[dict]]] = defaultdict(lambda: defaultdict(list))
     for row in rows:
-        if row["status"] == "ok" and row["label"] in LABELS and int(row["n_clean"]):
+        control = is_control(row["corruption"], int(row["n_clean"]))
+        if row["status"] == "ok" and row["label"] in LABELS and not control:
             key = (row["env"], row["corruption"], int(row["n_corrupted"]))
             cells[key][row["label"]].append(row)
     lines = [

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import ctypes
+import functools
 import importlib
 import json
 import time
@@ -77,8 +78,13 @@ def _cached(key: tuple, make: Callable[[], Demonstrations]) -> Demonstrations:
 MALLOC_SETTINGS = ((-1, 64 << 20), (-2, 16 << 20), (-3, 32 << 20))
 
 
+@functools.cache
 def keep_freed_memory() -> None:
-    """Apply :data:`MALLOC_SETTINGS` to this process; a no-op where the C library is not glibc."""
+    """Apply :data:`MALLOC_SETTINGS` to this process once; a no-op where the C library is not glibc.
+
+    :func:`run_job` calls it, so every executor's workers get it without a
+    start-up hook of their own; the settings are the process's, so once is enough.
+    """
     try:
         mallopt = ctypes.CDLL(None).mallopt  # the C library this Python runs on
     except (OSError, AttributeError, TypeError):

@@ -3,6 +3,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from harness import plugins
 from harness.detection import detection_metrics
@@ -146,25 +147,34 @@ class _RecordingLibc:
         return 1
 
 
-def test_a_job_sets_the_allocator_to_keep_freed_memory(monkeypatch):
+@pytest.fixture
+def fresh_allocator_setting():
+    """A process whose allocator setting is not applied yet (and is again afterwards)."""
     from harness.sweep import worker
 
     run_job(fake_job())  # imports done before ctypes.CDLL is replaced for everyone
+    worker.keep_freed_memory.cache_clear()
+    yield worker
+    worker.keep_freed_memory.cache_clear()
+
+
+def test_a_job_sets_the_allocator_to_keep_freed_memory(monkeypatch, fresh_allocator_setting):
     libc = _RecordingLibc()
-    monkeypatch.setattr(worker.ctypes, "CDLL", lambda name: libc)
+    monkeypatch.setattr(fresh_allocator_setting.ctypes, "CDLL", lambda name: libc)
     assert run_job(fake_job())["status"] == "ok"
-    # M_TRIM_THRESHOLD 64 MB, M_TOP_PAD 16 MB, M_MMAP_THRESHOLD 32 MB (glibc's malloc.h numbers).
+    assert run_job(fake_job(seed=1))["status"] == "ok"
+    # Once per process: M_TRIM_THRESHOLD 64 MB, M_TOP_PAD 16 MB, M_MMAP_THRESHOLD 32 MB
+    # (glibc's malloc.h numbers).
     assert libc.calls == [(-1, 64 * 2**20), (-2, 16 * 2**20), (-3, 32 * 2**20)]
 
 
-def test_a_job_runs_where_the_c_library_has_no_mallopt(monkeypatch):
-    from harness.sweep import worker
-
+def test_a_job_runs_where_the_c_library_has_no_mallopt(monkeypatch, fresh_allocator_setting):
     def no_glibc(name):
         raise OSError("dlopen: not found")
 
-    run_job(fake_job())  # imports done before ctypes.CDLL is replaced for everyone
-    monkeypatch.setattr(worker.ctypes, "CDLL", no_glibc)
+    monkeypatch.setattr(fresh_allocator_setting.ctypes, "CDLL", no_glibc)
     assert run_job(fake_job())["status"] == "ok"
-    monkeypatch.setattr(worker.ctypes, "CDLL", lambda name: object())  # a libc without mallopt
+    fresh_allocator_setting.keep_freed_memory.cache_clear()
+    # A C library without mallopt.
+    monkeypatch.setattr(fresh_allocator_setting.ctypes, "CDLL", lambda name: object())
     assert run_job(fake_job())["status"] == "ok"
