@@ -4,6 +4,8 @@
   expert demonstrations, :func:`replay` a trajectory from its reset seed.
 - :mod:`harness.demos.files`: atomic :func:`save`, and :func:`load` that
   validates and raises :class:`DatasetError` naming the file, trajectory and field.
+- :mod:`harness.demos.meta`: the fields and checksums of ``meta.json``.
+- :mod:`harness.demos.checks`: :func:`validate` trajectories, alone or against a task.
 - :mod:`harness.demos.arrow`: reading imitation's trajectory directories as
   data only (no pickle, no jsonpickle).
 - :mod:`harness.demos.importers`: :func:`from_imitation` and :func:`from_minari`.
@@ -14,19 +16,11 @@ no infos, and ``terminal`` true only when the episode reached a terminal state
 of the MDP (false when the time limit cut it).
 """
 
-from harness.demos.files import (
-    FORMAT,
-    FORMAT_VERSION,
-    META_FILE,
-    TRAJECTORIES_DIR,
-    DatasetError,
-    DestinationError,
-    load,
-    read_env_name,
-    save,
-    validate,
-)
+from harness.demos.checks import validate
+from harness.demos.errors import DatasetError
+from harness.demos.files import DestinationError, load, read_env_name, save
 from harness.demos.importers import UnsafeImportWarning, from_imitation, from_minari
+from harness.demos.meta import FORMAT, FORMAT_VERSION, META_FILE, TRAJECTORIES_DIR
 from harness.demos.sampling import episode_seeds, generate, policy_seed, replay, rollouts
 
 __all__ = [

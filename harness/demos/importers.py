@@ -12,8 +12,8 @@ import numpy as np
 
 from harness.dataset import Demonstrations
 from harness.demos.arrow import read_trajectories
+from harness.demos.checks import validate
 from harness.demos.errors import DatasetError
-from harness.demos.files import validate
 
 if TYPE_CHECKING:
     from imitation.data.types import TrajectoryWithRew
