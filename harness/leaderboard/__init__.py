@@ -11,5 +11,6 @@
 * :mod:`harness.leaderboard.tables`: Markdown tables, for people.
 * :mod:`harness.leaderboard.records`: CSV files and the JSON document, for programs.
 * :mod:`harness.leaderboard.plots`: return-vs-corruption PNGs.
-* :mod:`harness.leaderboard.report`: a suite's leaderboard directory.
+* :mod:`harness.leaderboard.report`: a suite's leaderboard directory, rendered.
+* :mod:`harness.leaderboard.output`: writing it, replacing only what an earlier write made.
 """

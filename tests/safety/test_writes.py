@@ -9,7 +9,7 @@ import pytest
 
 from harness import demos
 from harness.cli import main
-from harness.leaderboard import report
+from harness.leaderboard import output, report
 from harness.leaderboard.rows import RowError
 from harness.sweep.row import rows_csv
 
@@ -89,7 +89,7 @@ def test_leaderboard_refuses_a_foreign_directory_and_never_deletes_its_files(
     assert (out / "README.md").read_text() == "my notes"
     assert main([*argv, "--force"]) == 0
     assert (out / "plots" / "fig.png").read_bytes() == b"my figure"
-    assert (out / report.MARKER_FILE).is_file()
+    assert (out / output.MARKER_FILE).is_file()
     # From now on it is a leaderboard directory: rewriting needs no --force and
     # still leaves the foreign figure alone.
     assert main(argv) == 0
@@ -115,8 +115,8 @@ def test_a_hostile_marker_cannot_make_the_leaderboard_delete_outside(rows_file, 
     victim.write_text("keep")
     out = tmp_path / "board"
     out.mkdir()
-    marker = {"format": report.MARKER_FORMAT, "files": ["../victim.txt", str(victim)]}
-    (out / report.MARKER_FILE).write_text(json.dumps(marker))
+    marker = {"format": output.MARKER_FORMAT, "files": ["../victim.txt", str(victim)]}
+    (out / output.MARKER_FILE).write_text(json.dumps(marker))
     assert main(["leaderboard", "--rows", str(rows_file), "--out", str(out)]) == 0
     assert victim.read_text() == "keep"
 
@@ -185,7 +185,7 @@ def test_an_interrupted_write_leaves_a_marker_listing_every_file_it_made(
     out = tmp_path / "board"
     files = report.render(suite_rows, reference_learner="rment")
     calls = []
-    real = report._write_atomically
+    real = output._write_atomically
 
     def dies_on_the_fourth_file(path, content):
         calls.append(path)
@@ -193,11 +193,11 @@ def test_an_interrupted_write_leaves_a_marker_listing_every_file_it_made(
             raise KeyboardInterrupt
         real(path, content)
 
-    monkeypatch.setattr(report, "_write_atomically", dies_on_the_fourth_file)
+    monkeypatch.setattr(output, "_write_atomically", dies_on_the_fourth_file)
     with pytest.raises(KeyboardInterrupt):
-        report.write(files, out)
-    marker = json.loads((out / report.MARKER_FILE).read_text())
-    assert marker["files"] == sorted(set(files) - {report.MARKER_FILE})
-    monkeypatch.setattr(report, "_write_atomically", real)
-    assert report.write(files, out)[-1] == out / report.MARKER_FILE
-    assert (out / report.MARKER_FILE).read_bytes() == files[report.MARKER_FILE]
+        output.write(files, out)
+    marker = json.loads((out / output.MARKER_FILE).read_text())
+    assert marker["files"] == sorted(set(files) - {output.MARKER_FILE})
+    monkeypatch.setattr(output, "_write_atomically", real)
+    assert output.write(files, out)[-1] == out / output.MARKER_FILE
+    assert (out / output.MARKER_FILE).read_bytes() == files[output.MARKER_FILE]

@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     from harness.cli.commands.leaderboard import write_leaderboard
-    from harness.leaderboard.report import check_out
+    from harness.leaderboard.output import check_out
     from harness.leaderboard.rows import read_store
     from harness.sweep.runner import print_summary, run_sweep
     from harness.sweep.suites import load_suite

@@ -143,9 +143,9 @@ def write_leaderboard(
         force: Write into an existing directory that is not a leaderboard's.
 
     """
-    from harness.leaderboard import report
+    from harness.leaderboard import output, report
 
-    report.check_out(out, force=force)
+    output.check_out(out, force=force)
     default_reference, is_default = default_reference_of(rows)
     chosen = reference or default_reference
     files = report.render(
@@ -154,7 +154,7 @@ def write_leaderboard(
         reference_learner=chosen,
         reference_is_default=is_default and chosen == default_reference,
     )
-    return report.write(files, out, force=force)
+    return output.write(files, out, force=force)
 
 
 def run(args: argparse.Namespace) -> int:
