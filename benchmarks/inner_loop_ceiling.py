@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -53,10 +52,8 @@ def train(env: str, seed: int, env_steps: int, min_iterations: int, episodes: in
     torch.set_num_threads(1)
     spec = plugins.get_env(env)
     task = spec.task(env_step_budget=env_steps)
-    opts = ApprenticeshipOptions()
-    # The batch FEM and GTAL take with these options (apprenticeship.py's arithmetic).
-    per_iteration = min(opts.steps_per_iteration, env_steps // min_iterations)
-    n_steps = max(1, math.ceil(per_iteration / opts.n_envs))
+    opts = ApprenticeshipOptions(min_iterations=min_iterations)
+    n_steps, iterations = opts.iteration_plan(env_steps)  # FEM's and GTAL's batches
     clean = generate(spec, 10, seed=seed)
     expert_obs = np.concatenate([np.asarray(t.obs, dtype=np.float64) for t in clean.trajectories])
     standardization = Standardization.fit(expert_obs, task.observation_space)
@@ -71,7 +68,7 @@ def train(env: str, seed: int, env_steps: int, min_iterations: int, episodes: in
         ),
         seed=seed,
     )
-    model.learn(total_timesteps=(env_steps // (n_steps * opts.n_envs)) * n_steps * opts.n_envs)
+    model.learn(total_timesteps=iterations * n_steps * opts.n_envs)
     # Training episodes in the order they ended: the environments step in lockstep, so an
     # episode ends at its environment's step count (ties broken by environment index).
     ended = sorted(

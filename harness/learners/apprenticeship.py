@@ -91,6 +91,18 @@ class ApprenticeshipOptions(InnerLoopSettings):
     value_hidden_sizes: tuple[int, ...] = (100, 100)
     subsample: int = 1
 
+    def iteration_plan(self, budget: int) -> tuple[int, int]:
+        """Return the steps per environment of a batch and the iterations ``budget`` holds.
+
+        A batch is ``n_envs`` times the first; the iterations are the whole
+        batches that fit ``budget`` (0 when not even one does).
+        """
+        per_iteration = self.steps_per_iteration
+        if self.min_iterations > 1:
+            per_iteration = min(per_iteration, budget // self.min_iterations)
+        n_steps = max(1, math.ceil(per_iteration / self.n_envs))
+        return n_steps, budget // (n_steps * self.n_envs)
+
 
 @dataclass(frozen=True)
 class GTALOptions(ApprenticeshipOptions):
@@ -177,12 +189,8 @@ class Apprenticeship(Learner, abc.ABC):
         budget = task.env_step_budget
         if opts.env_steps is not None:
             budget = min(budget, opts.env_steps)
-        per_iteration = opts.steps_per_iteration
-        if opts.min_iterations > 1:
-            per_iteration = min(per_iteration, budget // opts.min_iterations)
-        n_steps = max(1, math.ceil(per_iteration / opts.n_envs))
+        n_steps, iterations = opts.iteration_plan(budget)
         batch = n_steps * opts.n_envs
-        iterations = budget // batch
         if iterations < 1:
             raise ValueError(
                 f"{name} has a budget of {budget} environment steps (task '{task.env}' allows "

@@ -9,7 +9,12 @@ import pytest
 
 from harness import plugins
 from harness.evaluation import evaluate
-from harness.learners.apprenticeship import FEM, GTAL, _ApprenticeshipCallback
+from harness.learners.apprenticeship import (
+    FEM,
+    GTAL,
+    ApprenticeshipOptions,
+    _ApprenticeshipCallback,
+)
 from harness.learners.linear_cost import LinearCostFeatures, LinearReward, RunningShift
 from harness.learners.policies import Standardization
 from harness.learners.reward_classes import L2Ball, SimplexBestResponse
@@ -97,6 +102,18 @@ def test_min_iterations_shrinks_the_batch_of_a_short_budget(grid_demos):
     assert (kept.diagnostics["steps_per_iteration"], kept.diagnostics["iterations"]) == (500, 2)
     with pytest.raises(ValueError, match="min_iterations must be >= 1, got 0"):
         FEM({**SMALL, "min_iterations": 0}).fit(grid_demos, GRID.task(env_step_budget=1000), seed=0)
+
+
+def test_the_iteration_plan_is_the_batches_the_fit_takes() -> None:
+    # The suites' 100,000 steps: 20 batches of 625 steps x 8 envs, with or without
+    # min_iterations = 20 (5,000 pairs already make 20 batches).
+    assert ApprenticeshipOptions().iteration_plan(100_000) == (625, 20)
+    assert ApprenticeshipOptions(min_iterations=20).iteration_plan(100_000) == (625, 20)
+    # The grid world's 20,000: 4 paper batches, or 20 of 1,000 pairs (125 x 8).
+    assert ApprenticeshipOptions().iteration_plan(20_000) == (625, 4)
+    assert ApprenticeshipOptions(min_iterations=20).iteration_plan(20_000) == (125, 20)
+    # A budget below one batch holds no iteration.
+    assert ApprenticeshipOptions().iteration_plan(4_999) == (625, 0)
 
 
 def test_a_budget_below_one_iteration_is_rejected(grid_demos):
