@@ -116,26 +116,71 @@ def test_box_options_are_checked() -> None:
         RMENT({"M": 1}).fit(bad, _task(), seed=0)
 
 
+def _sine_demos(n_clean: int, n_mirrored: int, seed: int) -> list[Trajectory]:
+    """An expert whose mean is not linear in the state: ``0.7 (sin 3 s_1, cos 3 s_2)``."""
+    rng = np.random.default_rng(seed)
+    demos = []
+    for d in range(n_clean + n_mirrored):
+        obs = rng.uniform(-1, 1, size=(T + 1, 2)).astype(np.float32)
+        mean = 0.7 * np.c_[np.sin(3 * obs[:T, 0]), np.cos(3 * obs[:T, 1])]
+        acts = np.clip(mean + 0.05 * rng.standard_normal((T, 2)), -1, 1).astype(np.float32)
+        if d >= n_clean:
+            acts = -acts
+        demos.append(Trajectory(obs=obs, acts=acts, infos=None, terminal=False))
+    return demos
+
+
 @pytest.mark.parametrize("m", ["auto", 7, "crossfit"])
-def test_box_feature_choice_auto_is_the_tasks_map_and_linear_forces_the_linear_one(m) -> None:
+def test_box_feature_choice_scores_the_task_map_as_widened_for_the_policy(m) -> None:
+    import dataclasses
+
+    from harness.features import LinearFeatures, RBFFeatures
+
+    # The task's map is a 6 x 6 RBF grid with kernels a tenth of the spacing:
+    # as given it is near zero between the centres and predicts the sine
+    # expert worse than the linear map does; ten times wider it predicts it
+    # far better. The held-out choice scores the map the policy will use, so
+    # it takes the linear map at widen = 1 and the RBF grid at widen = 10,
+    # while trust is decided with the task's own map both times.
+    task = dataclasses.replace(_task(), features=RBFFeatures(per_dim=6, width=0.1))
+    options = {"M": "auto", "trust": "crossfit"} if m == "crossfit" else {"M": m}
+    demos = _sine_demos(7, 3, seed=0)
+    narrow = RMENT({**options, "widen": 1.0}).fit(demos, task, seed=0)
+    wide = RMENT({**options, "widen": 10.0}).fit(demos, task, seed=0)
+    for result in (narrow, wide):
+        assert result.diagnostics["trust_features"] == "task"
+        assert set(result.diagnostics["feature_scores"]) == {"linear", "task"}
+    assert narrow.diagnostics["features"] == "linear"
+    assert isinstance(narrow.policy.features, LinearFeatures)
+    assert wide.diagnostics["features"] == "task"
+    assert wide.policy.features.width == pytest.approx(1.0)
+    scores = wide.diagnostics["feature_scores"]
+    assert scores["task"] > scores["linear"] + 1.0  # nats per step
+    assert narrow.diagnostics["feature_scores"]["linear"] == pytest.approx(scores["linear"])
+    np.testing.assert_array_equal(wide.weights, narrow.weights)
+    if m != "crossfit":  # the cross-fitted rule with this coarse trust map drops clean ones
+        np.testing.assert_allclose(wide.weights, [1 / 7] * 7 + [0.0] * 3, atol=1e-12)
+
+
+@pytest.mark.parametrize("m", ["auto", 7, "crossfit"])
+def test_box_feature_choice_task_and_linear_force_one_map(m) -> None:
     import dataclasses
 
     from harness.features import RBFFeatures
 
-    # The task's map is a coarse 2 x 2 RBF grid. With Box actions "auto" takes
-    # it, for trust and policy alike, with no held-out choice (that choice took
-    # the worse map in closed loop on Hopper); feature_choice="linear" gives the
-    # linear map, which recovers a linear expert's mean.
+    # feature_choice="task" uses the task's map for trust and policy with no
+    # held-out choice; "linear" uses the linear map for both, which recovers a
+    # linear expert's mean.
     task = dataclasses.replace(_task(), features=RBFFeatures(per_dim=2))
     options = {"M": "auto", "trust": "crossfit"} if m == "crossfit" else {"M": m}
     demos = _demos(7, 3, seed=0)
-    auto = RMENT({**options, "feature_choice": "auto"}).fit(demos, task, seed=0)
-    assert (auto.diagnostics["trust_features"], auto.diagnostics["features"]) == ("task", "task")
-    assert auto.diagnostics["feature_scores"] == {}
-    np.testing.assert_allclose(auto.weights, [1 / 7] * 7 + [0.0] * 3, atol=1e-12)
     forced = RMENT({**options, "feature_choice": "task"}).fit(demos, task, seed=0)
-    np.testing.assert_array_equal(forced.weights, auto.weights)
-    np.testing.assert_array_equal(forced.policy.params.mean_map, auto.policy.params.mean_map)
+    assert (forced.diagnostics["trust_features"], forced.diagnostics["features"]) == (
+        "task",
+        "task",
+    )
+    assert forced.diagnostics["feature_scores"] == {}
+    np.testing.assert_allclose(forced.weights, [1 / 7] * 7 + [0.0] * 3, atol=1e-12)
 
     linear = RMENT({**options, "feature_choice": "linear"}).fit(demos, task, seed=0)
     assert (linear.diagnostics["trust_features"], linear.diagnostics["features"]) == (

@@ -114,6 +114,45 @@ def test_the_feature_choice_score_is_the_held_out_likelihood_per_trusted_step() 
     assert score == pytest.approx(total / 150, abs=1e-5)
 
 
+def test_the_demo_median_score_is_the_median_of_the_held_out_demonstration_averages() -> None:
+    from scipy.optimize import minimize
+
+    # Three short demonstrations near the origin and three long ones far from
+    # it: the total per transition and the median of the demonstrations'
+    # averages weigh them differently.
+    data = _demos([(EXPERT, np.zeros(2), 3, 20), (EXPERT, np.full(2, 3.0), 3, 50)], seed=4)
+    trusted = np.ones(6, dtype=bool)
+    settings = FitSettings(folds=2, tol=1e-9)
+    median = heldout_log_likelihood(data, trusted, settings, seed=0, statistic="demo-median")
+    per_step = heldout_log_likelihood(data, trusted, settings, seed=0)
+
+    def log_probs(theta, x):
+        z = x @ theta.reshape(3, 3)
+        return z - np.log(np.exp(z).sum(axis=1, keepdims=True))
+
+    folds = fold_of(6, 2, seed=0)
+    totals = np.zeros(6)
+    for k in range(2):
+        rows = folds[data.demo] != k
+        x, a = data.features[rows], data.actions[rows]
+
+        def loss(theta, x=x, a=a):
+            return -log_probs(theta, x)[np.arange(len(a)), a].mean() + 5e-4 * theta @ theta
+
+        theta = minimize(loss, np.zeros(9), method="BFGS", options={"gtol": 1e-9}).x
+        for d in np.flatnonzero(folds == k):
+            own = data.demo == d
+            totals[d] = log_probs(theta, data.features[own])[
+                np.arange(own.sum()), data.actions[own]
+            ].sum()
+    lengths = np.array([20] * 3 + [50] * 3)
+    assert median == pytest.approx(np.median(totals / lengths), abs=1e-5)
+    assert per_step == pytest.approx(totals.sum() / lengths.sum(), abs=1e-5)
+    assert abs(median - per_step) > 1e-3
+    with pytest.raises(ValueError, match="statistic must be one of"):
+        heldout_log_likelihood(data, trusted, settings, seed=0, statistic="mean")
+
+
 def test_length_rule_needs_evidence_in_total_not_a_lucky_average() -> None:
     # Six long expert demonstrations and one 2-step random rollout whose two
     # actions happen to be the ones the expert would most likely take there.

@@ -40,6 +40,16 @@ CHOICES = ("auto", "linear", "task")
 CHOICE_FOLDS = 2
 CHOICE_TOL = 1e-5
 CHOICE_MAX_ITER = 200
+#: How ``Box`` candidates are compared: the median over the trusted
+#: demonstrations of each one's held-out average log-likelihood. A Gaussian's
+#: density has no floor, so under the total per transition one held-out
+#: demonstration in states the others never reached can outweigh the rest: on
+#: the development seeds 100-119 that total took the linear map on 4 of 13
+#: Hopper seeds (where the Fourier map's policy returned 1.02 normalized and
+#: the linear one 0.16); the median took the closed-loop better map on every
+#: Hopper, LunarLanderContinuous and InvertedPendulum seed
+#: (benchmarks/results/rment-dev-choices/README.md).
+BOX_STATISTIC = "demo-median"
 
 
 def candidates(task: Task, choice: str) -> dict[str, FeatureMap]:
@@ -87,6 +97,7 @@ def choose_features(
     *,
     seed: int,
     model: PolicyModel = MAX_ENT,
+    statistic: str = "transitions",
 ) -> tuple[str, FeatureMap, dict[str, float]]:
     """Return the best candidate's name, the map fitted to the trusted states, and every score.
 
@@ -100,6 +111,9 @@ def choose_features(
         seed: Seed of the folds.
         model: The policy model compared (the discrete log-linear one, or the
             Gaussian one of ``Box`` actions).
+        statistic: How the held-out log-likelihoods are summarized
+            (:func:`rment_plugin.crossfit.heldout_log_likelihood`; ``Box``
+            actions use :data:`BOX_STATISTIC`).
 
     """
     observations = stack_observations([demos[i] for i in np.flatnonzero(trusted)])
@@ -116,7 +130,9 @@ def choose_features(
         model=model,
     )
     scores = {
-        name: heldout_log_likelihood(stack(feature_map), trusted, settings, seed=seed)
+        name: heldout_log_likelihood(
+            stack(feature_map), trusted, settings, seed=seed, statistic=statistic
+        )
         for name, feature_map in fitted.items()
     }
     best = max(scores, key=lambda name: scores[name])

@@ -12,8 +12,8 @@ An untrusted demonstration is scored by the fit to all trusted ones, which
 it did not enter either.
 
 Two uses: choosing the feature map (:func:`heldout_log_likelihood`, the
-total held-out log-likelihood of the trusted demonstrations under each
-candidate map) and the automatic trust rule of :mod:`rment_plugin.trust`.
+held-out log-likelihood of the trusted demonstrations under each candidate
+map) and the automatic trust rule of :mod:`rment_plugin.trust`.
 
 How a demonstration's length enters a fit is the ``length`` rule:
 ``"average"`` is the paper's (every trusted demonstration weighs the same,
@@ -33,6 +33,8 @@ from rment_plugin.model import MAX_ENT, PolicyModel
 
 #: The length rules (see the module docstring).
 LENGTH_RULES = ("average", "total")
+#: The summaries of :func:`heldout_log_likelihood`.
+STATISTICS = ("transitions", "demo-median")
 
 
 @dataclass(frozen=True)
@@ -184,24 +186,44 @@ def heldout(
 
 
 def heldout_log_likelihood(
-    data: StackedDemos, trusted: np.ndarray, settings: FitSettings, *, seed: int
+    data: StackedDemos,
+    trusted: np.ndarray,
+    settings: FitSettings,
+    *,
+    seed: int,
+    statistic: str = "transitions",
 ) -> float:
-    """Total held-out log-likelihood per trusted transition (a feature map's score).
+    """A feature map's score: the held-out log-likelihood of the trusted demonstrations.
 
-    Only the trusted demonstrations are scored, so no fit to all of them is
-    needed; each fold's fit starts from the previous fold's (both estimate
-    the same policy), which converges in fewer iterations than a start from
-    zeros. A single trusted demonstration is scored at chance, as
-    :func:`heldout` scores it.
+    ``statistic`` says how the held-out log-likelihoods are summarized:
+    ``"transitions"``, their total per trusted transition, or
+    ``"demo-median"``, the median over the trusted demonstrations of each
+    one's average per step (one demonstration in states the others never
+    reached cannot decide it). Only the trusted demonstrations are scored, so
+    no fit to all of them is needed; each fold's fit starts from the previous
+    fold's (both estimate the same policy), which converges in fewer
+    iterations than a start from zeros. A single trusted demonstration is
+    scored at chance, as :func:`heldout` scores it.
+
+    Raises:
+        ValueError: ``statistic`` is not one of :data:`STATISTICS`.
+
     """
+    if statistic not in STATISTICS:
+        raise ValueError(f"statistic must be one of {STATISTICS}, got {statistic!r}.")
     trusted = np.asarray(trusted, dtype=bool)
     folds = trusted_folds(trusted, settings.folds, seed)
     if not folds:
         return float(settings.model.chance(data))
+    held_ll = np.zeros(len(data.actions))
     total, start = 0.0, None
     for held in folds:
         fit = fit_policy(data, trusted & ~held, settings, start=start)
         start = fit.params
         rows = held[data.demo]
-        total += float(settings.model.transition_log_likelihoods(data, fit.params)[rows].sum())
-    return total / float(data.lengths[trusted].sum())
+        ll = settings.model.transition_log_likelihoods(data, fit.params)
+        total += float(ll[rows].sum())
+        held_ll[rows] = ll[rows]
+    if statistic == "transitions":
+        return total / float(data.lengths[trusted].sum())
+    return float(np.median(data.per_demo(held_ll)[trusted] / data.lengths[trusted]))

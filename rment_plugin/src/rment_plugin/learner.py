@@ -43,9 +43,9 @@ closed-form inner fit, a covariance floor (``floor``), the bounds rule
 ``bounds`` (``"clip"``, the default, or ``"squash"``) and, for
 ``M = "auto"``, the in-sample rule with the uniform density over the action
 box as chance (``trust = "auto"`` picks it there; the cross-fitted rule runs
-on it too, and measured worse). ``feature_choice = "auto"`` takes the
-task's map there (the held-out likelihood chose the worse map in closed
-loop), and the final policy is fitted on it with kernels ``widen`` times wider.
+on it too, and measured worse). There the candidates are compared as the
+final policy uses them (kernels ``widen`` times wider, its L2 ``l2``), and
+trust is decided with the task's own map (:func:`_trust_map_name`).
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ from harness.features import FeatureMap, LinearFeatures
 from harness.learner import FitResult, Learner
 from harness.task import Task
 from rment_plugin.auto_m import solve_auto
-from rment_plugin.choice import candidates, choose_features
+from rment_plugin.choice import BOX_STATISTIC, candidates, choose_features
 from rment_plugin.crossfit import demo_weights
 from rment_plugin.data import StackedDemos, stack_box_demos, stack_demos, stack_observations
 from rment_plugin.gaussian import GaussianModel
@@ -121,7 +121,17 @@ class RMENT(Learner):
         with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
             if mass is None and options.trust_rule(box=False) == "crossfit":
                 stack = functools.partial(stack_demos, demos, n_actions=n_actions)
-                fitted = self._crossfit(demos, maps, next(iter(maps)), stack, MAX_ENT, seed=seed)
+                fitted = self._crossfit(
+                    demos,
+                    maps,
+                    maps,
+                    next(iter(maps)),
+                    stack,
+                    MAX_ENT,
+                    choice_l2=options.select_l2,
+                    statistic="transitions",
+                    seed=seed,
+                )
             else:
                 fitted = self._paper_problem(demos, maps, n_actions, mass, seed=seed)
         weights, policy_map, policy_weights, diagnostics = fitted
@@ -160,33 +170,35 @@ class RMENT(Learner):
             space.low.ravel(), space.high.ravel(), bounds=options.bounds, floor=options.floor
         )
         maps = _candidate_maps(task, options)
+        widen = options.widen if options.features is None else 1.0
+        policy_maps = {name: feature_map.widened(widen) for name, feature_map in maps.items()}
         mass = options.trusted_mass(len(demos))
         with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
             if mass is None and options.trust_rule(box=True) == "crossfit":
                 stack = functools.partial(stack_box_demos, demos, low=model.low, high=model.high)
                 weights, policy_map, policy_weights, diagnostics = self._crossfit(
-                    demos, maps, _trust_map_name(maps), stack, model, seed=seed
+                    demos,
+                    maps,
+                    policy_maps,
+                    _trust_map_name(maps),
+                    stack,
+                    model,
+                    choice_l2=options.l2,
+                    statistic=BOX_STATISTIC,
+                    seed=seed,
                 )
             else:
                 weights, policy_map, diagnostics = self._box_problem(
-                    demos, maps, model, mass, seed=seed
+                    demos, maps, policy_maps, model, mass, seed=seed
                 )
                 policy_weights = weights
-            chosen = maps[diagnostics["features"]]
-            wide = chosen if options.features is not None else chosen.widened(options.widen)
-            # Only the final policy gets the wider kernels: trust decided with
-            # them measured worse (``widen``). A map without a width (the linear
-            # one) is already fitted to the trusted states.
-            if wide != chosen:
-                trusted = _subset(demos, np.asarray(weights) > 0)
-                policy_map = wide.fit(stack_observations(trusted))
             policy_data = stack_box_demos(demos, policy_map, model.low, model.high)
             policy_fit = model.fit(policy_data, policy_weights, options.l2)
         diagnostics.update(
             {
                 "M_option": options.M,
                 "bounds": options.bounds,
-                "widen": options.widen if options.features is None else 1.0,
+                "widen": widen,
                 "uniform_score": model.chance(policy_data),
                 "n_transitions": int(len(policy_data.actions)),
                 "n_features": policy_data.n_features,
@@ -203,6 +215,7 @@ class RMENT(Learner):
         self,
         demos: Sequence[Trajectory],
         maps: dict[str, FeatureMap],
+        policy_maps: dict[str, FeatureMap],
         model: GaussianModel,
         mass: float | None,
         *,
@@ -214,9 +227,11 @@ class RMENT(Learner):
         trusted demonstrations' states and the weights chosen again until the
         trusted set repeats (at most ``MAX_SOLVES`` times). The weights are
         chosen with the trust map (:func:`_trust_map_name`); the policy's map
-        (with ``Box`` actions the one candidate of :func:`_candidate_maps`) is
-        then fitted to the trusted demonstrations only, so corrupted ones
-        never sway it.
+        is then chosen among ``policy_maps`` (the candidates as the policy
+        uses them, kernels widened) on the trusted demonstrations only, and
+        fitted to their states, so corrupted ones never sway it. The choice's
+        fits are the final policy's (its ``l2``, equal demonstration weights),
+        compared by :data:`~rment_plugin.choice.BOX_STATISTIC`.
         """
         options: RMENTOptions = self.options
         settings = options.search_settings()
@@ -245,7 +260,15 @@ class RMENT(Learner):
             trusted = solution.weights > 0
         weights = solution.weights / solution.mass
         name, policy_map, choice_scores = choose_features(
-            demos, weights > 0, maps, stack, options.select_l2, "average", seed=seed, model=model
+            demos,
+            weights > 0,
+            policy_maps,
+            stack,
+            options.l2,
+            "average",
+            seed=seed,
+            model=model,
+            statistic=BOX_STATISTIC,
         )
         diagnostics = {
             "M": solution.mass,
@@ -270,10 +293,13 @@ class RMENT(Learner):
         self,
         demos: Sequence[Trajectory],
         maps: dict[str, FeatureMap],
+        policy_maps: dict[str, FeatureMap],
         trust_name: str,
         stack: Callable[[FeatureMap], StackedDemos],
         model: PolicyModel,
         *,
+        choice_l2: float,
+        statistic: str,
         seed: int,
     ) -> tuple[np.ndarray, FeatureMap, np.ndarray, dict]:
         """``M = "auto"`` by the cross-fitted rule (:mod:`rment_plugin.trust`), with either model.
@@ -281,8 +307,10 @@ class RMENT(Learner):
         Trust is decided with the map ``trust_name`` (with discrete actions the
         first candidate, the linear map when the observations are vectors: few
         parameters, so its held-out scores are sharp, and cheap; with ``Box``
-        actions :func:`_trust_map_name`). The policy's map is then chosen on the
-        trusted demonstrations, where a corrupted majority cannot sway the choice.
+        actions :func:`_trust_map_name`). The policy's map is then chosen among
+        ``policy_maps`` (``maps`` as the policy uses them) on the trusted
+        demonstrations, where a corrupted majority cannot sway the choice, with
+        fits of L2 ``choice_l2`` and the held-out ``statistic``.
         """
         options: RMENTOptions = self.options
         data = stack(maps[trust_name].fit(stack_observations(demos)))
@@ -290,7 +318,15 @@ class RMENT(Learner):
         trusted = trust.trusted
         m = float(trusted.sum())
         name, policy_map, choice_scores = choose_features(
-            demos, trusted, maps, stack, options.select_l2, options.length, seed=seed, model=model
+            demos,
+            trusted,
+            policy_maps,
+            stack,
+            choice_l2,
+            options.length,
+            seed=seed,
+            model=model,
+            statistic=statistic,
         )
         policy_data = stack(policy_map)
         per_step = trust.gains if options.length == "average" else trust.gains / data.lengths
@@ -386,22 +422,16 @@ class RMENT(Learner):
 def _candidate_maps(task: Task, options: RMENTOptions) -> dict[str, FeatureMap]:
     """The state maps RM-ENT may use, by name: the given one, else :func:`candidates`.
 
-    With ``Box`` actions ``feature_choice = "auto"`` is the task's map when it
-    has one, with no held-out choice: in closed loop the held-out likelihood
-    chose the map that did worse on Hopper (development seeds 100-104: the
-    linear map, 0.22 normalized, against the task's 1.04), and the task's map
-    did worse where it lost the choice, by less (LunarLanderContinuous: 0.84
-    against 0.98). A ``Box`` task without a default map gets the linear map
-    (the Gaussian policy is then linear in the state); a discrete one is an
-    error there.
+    A ``Box`` task without a default map gets the linear map (the Gaussian
+    policy is then linear in the state) where the discrete learner would
+    raise. With ``Box`` actions the candidates are compared as the policy
+    uses them, kernels widened (:meth:`RMENT._fit_box`).
     """
     if options.features is not None:
         return {"given": options.features}
     box = isinstance(task.action_space, gym.spaces.Box)
-    if box and options.feature_choice in ("auto", "task"):
-        if task.features is None:
-            return {"linear": LinearFeatures()}
-        return {"task": task.features}
+    if box and task.features is None and options.feature_choice in ("auto", "task"):
+        return {"linear": LinearFeatures()}
     return candidates(task, options.feature_choice)
 
 

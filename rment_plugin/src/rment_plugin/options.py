@@ -63,12 +63,13 @@ class RMENTOptions:
             the development seeds 100-101 the cross-fitted rule dropped clean
             Pendulum demonstrations, 4 of 20 at k = 4 flipped, normalized
             0.72 against 0.97). Ignored when ``M`` is given.
-        feature_choice: ``"auto"`` (with discrete actions the candidate map
-            with the best held-out likelihood on the trusted demonstrations,
-            :mod:`rment_plugin.choice`; with ``Box`` actions the task's map,
-            which measured better in closed loop: rment_plugin/README.md),
-            ``"task"`` (the task's default map) or ``"linear"`` (the
-            standardized observation with a bias).
+        feature_choice: ``"auto"`` (the candidate map with the best held-out
+            likelihood on the trusted demonstrations,
+            :mod:`rment_plugin.choice`; with ``Box`` actions each candidate is
+            scored as the final policy is fitted, kernels ``widen`` times
+            wider and L2 ``l2``: rment_plugin/README.md), ``"task"`` (the
+            task's default map) or ``"linear"`` (the standardized observation
+            with a bias).
         length: How a demonstration's length enters ``M = "auto"`` with
             ``trust = "crossfit"``: ``"total"`` (every transition weighs the
             same, and trust needs ``evidence`` nats in total) or ``"average"``
@@ -99,9 +100,9 @@ class RMENTOptions:
         floor: ``Box`` actions only: the covariance floor ``σ_min`` in
             normalized action units (1% of the half-range by default; the
             likelihood is unbounded without it).
-        widen: ``Box`` actions only: the policy is fitted on the chosen map
-            with kernels this many times wider
-            (:meth:`harness.features.FeatureMap.widened`; 1 keeps it; a map
+        widen: ``Box`` actions only: the candidate maps are compared, and
+            the policy fitted, with kernels this many times wider
+            (:meth:`harness.features.FeatureMap.widened`; 1 keeps them; a map
             given as ``features`` is used as given). Trust is still decided
             with the task's own map. A policy fitted
             to ten demonstrations meets states they never visited, where a
