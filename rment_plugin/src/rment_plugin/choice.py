@@ -44,11 +44,11 @@ CHOICE_MAX_ITER = 200
 #: demonstrations of each one's held-out average log-likelihood. A Gaussian's
 #: density has no floor, so under the total per transition one held-out
 #: demonstration in states the others never reached can outweigh the rest: on
-#: the development seeds 100-119 that total took the linear map on 4 of 13
-#: Hopper seeds (where the Fourier map's policy returned 1.02 normalized and
-#: the linear one 0.16); the median took the closed-loop better map on every
-#: Hopper, LunarLanderContinuous and InvertedPendulum seed
-#: (benchmarks/results/rment-dev-choices/README.md).
+#: the development seeds 100-119 that total took the linear map on 9 of 20
+#: Hopper seeds (its policy returned 0.15 normalized there on average, the
+#: Fourier map's 1.02); the median took the closed-loop better map on every
+#: Hopper, Pendulum and InvertedPendulum seed and the linear map on every
+#: LunarLanderContinuous seed (benchmarks/results/rment-dev-choices/README.md).
 BOX_STATISTIC = "demo-median"
 
 

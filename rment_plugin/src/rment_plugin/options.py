@@ -67,7 +67,8 @@ class RMENTOptions:
             likelihood on the trusted demonstrations,
             :mod:`rment_plugin.choice`; with ``Box`` actions each candidate is
             scored as the final policy is fitted, kernels ``widen`` times
-            wider and L2 ``l2``: rment_plugin/README.md), ``"task"`` (the
+            wider and L2 ``l2``, by the median over demonstrations,
+            ``choice.BOX_STATISTIC``: rment_plugin/README.md), ``"task"`` (the
             task's default map) or ``"linear"`` (the standardized observation
             with a bias).
         length: How a demonstration's length enters ``M = "auto"`` with
