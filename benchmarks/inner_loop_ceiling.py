@@ -29,8 +29,7 @@ from harness import plugins
 from harness.demos import generate
 from harness.evaluation import evaluate
 from harness.learners.apprenticeship import ApprenticeshipOptions
-from harness.learners.inner_loop import make_inner_loop
-from harness.learners.policies import Standardization, actor_critic_kwargs
+from harness.learners.policies import Standardization
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -59,15 +58,7 @@ def train(env: str, seed: int, env_steps: int, min_iterations: int, episodes: in
     standardization = Standardization.fit(expert_obs, task.observation_space)
     monitors = [Monitor(task.make_env()) for _ in range(opts.n_envs)]
     venv = DummyVecEnv([lambda m=m: m for m in monitors])
-    model = make_inner_loop(
-        opts,
-        venv,
-        n_steps=n_steps,
-        policy_kwargs=actor_critic_kwargs(
-            standardization, opts.hidden_sizes, opts.value_hidden_sizes
-        ),
-        seed=seed,
-    )
+    model = opts.make_policy_step(venv, standardization, n_steps=n_steps, seed=seed)
     model.learn(total_timesteps=iterations * n_steps * opts.n_envs)
     # Training episodes in the order they ended: the environments step in lockstep, so an
     # episode ends at its environment's step count (ties broken by environment index).

@@ -57,6 +57,8 @@ from harness.task import Task
 
 if TYPE_CHECKING:
     from imitation.data.types import Trajectory
+    from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+    from stable_baselines3.common.vec_env import VecEnv
 
 
 @dataclass(frozen=True)
@@ -102,6 +104,20 @@ class ApprenticeshipOptions(InnerLoopSettings):
             per_iteration = min(per_iteration, budget // self.min_iterations)
         n_steps = max(1, math.ceil(per_iteration / self.n_envs))
         return n_steps, budget // (n_steps * self.n_envs)
+
+    def make_policy_step(
+        self, venv: VecEnv, standardization: Standardization, *, n_steps: int, seed: int
+    ) -> OnPolicyAlgorithm:
+        """Build the inner loop (:func:`make_inner_loop`) with these options' policy shape."""
+        return make_inner_loop(
+            self,
+            venv,
+            n_steps=n_steps,
+            policy_kwargs=actor_critic_kwargs(
+                standardization, self.hidden_sizes, self.value_hidden_sizes
+            ),
+            seed=seed,
+        )
 
 
 @dataclass(frozen=True)
@@ -213,15 +229,7 @@ class Apprenticeship(Learner, abc.ABC):
             features, features.expectation(obs, acts), reward_class, weights, reward
         )
         try:
-            model = make_inner_loop(
-                opts,
-                venv,
-                n_steps=n_steps,
-                policy_kwargs=actor_critic_kwargs(
-                    standardization, opts.hidden_sizes, opts.value_hidden_sizes
-                ),
-                seed=seed,
-            )
+            model = opts.make_policy_step(venv, standardization, n_steps=n_steps, seed=seed)
             with warnings.catch_warnings():
                 # imitation's reward wrapper warns on every scalar (Discrete) terminal observation.
                 warnings.filterwarnings("ignore", "tried to wrap", UserWarning)
