@@ -102,10 +102,14 @@ the comparison is in the same units. What it implies:
   reach ``≈ 4.4`` nats per dimension above it. A mirrored expert rolled out
   in the environment (structured-adversary) or a constant action are
   trusted unless a fit shared with the clean demonstrations explains them
-  worse than chance. Mirrored labels on the expert's states (action-flip)
-  are a separate, equally coherent linear policy: the rule keeps the larger
-  group because pooling both blurs the covariance, and at 50% it cannot
-  tell the groups apart.
+  worse than chance. On Pendulum the mirrored expert is trusted *instead of*
+  the expert, with ``M`` given too: it leaves the pendulum hanging at nearly
+  saturated torque, which the Gaussian explains better than the expert's
+  swing-up (measured on development seeds: rment_plugin/README.md).
+  Mirrored labels on the expert's states (action-flip) are a separate,
+  equally coherent linear policy: the rule keeps the larger group because
+  pooling both blurs the covariance, and at 50% it cannot tell the groups
+  apart.
 * The chance level depends on the declared box: a box much wider than the
   expert's actions lowers it, so more demonstrations beat it.
 """
