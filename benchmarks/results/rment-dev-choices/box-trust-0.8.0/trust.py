@@ -8,10 +8,11 @@ VARIANT_JSON is {"name": ..., "options": {RM-ENT options}} with an optional "pat
 "median" (the cross-fitted rule scores each demonstration by its length times the median of its
 held-out per-step log-likelihoods instead of their total) and/or "chosen" (trust is decided with
 the map that choose_features takes on every demonstration, by the Box statistic, instead of the
-task's map). Fits only, no closed loop: one JSON line
-per (env, seed, corruption, k, variant) with the trusted count, corrupted demonstrations kept,
-clean ones dropped, AUROC and weights. Resumable. InvertedPendulum is the scratch spec of
-../../rment-unnamed-tasks (genplug on sys.path).
+task's map) and/or "marginal" (chance is the log-density per step of the state-free Gaussian
+fitted to all the actions, floored, instead of the uniform density over the box). Fits only,
+no closed loop: one JSON line per (env, seed, corruption, k, variant) with the trusted count,
+corrupted demonstrations kept, clean ones dropped, AUROC and weights. Resumable.
+InvertedPendulum is the scratch spec of ../../rment-unnamed-tasks (genplug on sys.path).
 """
 
 import json
@@ -26,6 +27,7 @@ from harness.demos import generate
 from harness.detection import detection_metrics
 from rment_plugin import choice, crossfit, learner, trust
 from rment_plugin.crossfit import HeldOut
+from rment_plugin.gaussian import GaussianModel, _gaussian_log_density
 
 original_get_env = plugins.get_env
 plugins.get_env = lambda name: genplug.SPECS.get(name) or original_get_env(name)
@@ -69,6 +71,17 @@ def chosen_trust_map(self, demos, maps, policy_maps, trust_name, stack, model, *
     return plain_crossfit(self, demos, maps, policy_maps, trust_name, stack, model, **kw)
 
 
+box_chance = GaussianModel.chance
+
+
+def marginal_chance(self, data):
+    """The log-density per step of the state-free Gaussian fitted to all the actions."""
+    y, log_jacobian = self.to_model_space(data.actions)
+    mu = y.mean(axis=0)
+    cov = self.floored(np.atleast_2d(np.cov((y - mu).T, bias=True)))
+    return float(np.mean(_gaussian_log_density(y - mu, cov) - log_jacobian))
+
+
 def main() -> None:
     envs, seeds = sys.argv[1].split(","), [int(s) for s in sys.argv[2].split(",")]
     corruptions, levels = sys.argv[3].split(","), [int(k) for k in sys.argv[4].split(",")]
@@ -104,6 +117,8 @@ def main() -> None:
                             trust.heldout = median_heldout if "median" in patch else plain_heldout
                             chosen = chosen_trust_map if "chosen" in patch else plain_crossfit
                             learner.RMENT._crossfit = chosen
+                            marginal = "marginal" in patch
+                            GaussianModel.chance = marginal_chance if marginal else box_chance
                             fitter = plugins.make_learner("rment", v["options"])
                             res = fitter.fit(list(demos.trajectories), spec.task(), seed=seed)
                             w = np.asarray(res.weights)
