@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from scipy import integrate, stats
 
-from rment_plugin.auto_m import solve_auto
+from rment_plugin.auto_m import BeatsUniform, solve_auto
 from rment_plugin.data import StackedDemos
 from rment_plugin.gaussian import SQUASH_EDGE, GaussianModel, GaussianParams
-from rment_plugin.solver import SearchSettings, solve_top_m
+from rment_plugin.solver import Search, SearchSettings, solve_top_m
 
 #: The true mean map (2 state features and a bias, 2 action dimensions) and noise factor.
 TRUE_W = np.array([[0.3, -0.2], [0.1, 0.4], [-0.2, 0.1]])
@@ -80,6 +80,57 @@ def test_planted_mirrored_demonstrations_get_weight_exactly_zero(m) -> None:
     # The mirrored ones score far below chance (log 1/4) under the clean fit, the clean above.
     assert np.all(solution.scores[:7] > BOX.chance(data) + 1.5)
     assert np.all(solution.scores[7:] < BOX.chance(data) - 10)
+
+
+#: A noisier linear expert for the two-group case, in the box [-3, 3]².
+NOISY_W = np.array([[0.8, -0.5], [0.4, 0.9], [-0.2, 0.1]])
+WIDE_BOX = GaussianModel(low=-3 * np.ones(2), high=3 * np.ones(2))
+
+
+def expert_and_constant(n_clean: int, n_constant: int, seed: int) -> StackedDemos:
+    """``n_clean`` noisy linear-expert demonstrations (noise 0.45), then ``n_constant`` of a
+    nearly constant action (2.5, -2.5) on the same kind of states (noise 0.02), 50 steps each."""
+    rng = np.random.default_rng(seed)
+    n, steps = n_clean + n_constant, 50
+    phi = np.c_[rng.uniform(-1, 1, size=(n * steps, 2)), np.ones(n * steps)]
+    demo = np.repeat(np.arange(n), steps)
+    actions = phi @ NOISY_W + 0.45 * rng.standard_normal((n * steps, 2))
+    constant = demo >= n_clean
+    actions[constant] = [2.5, -2.5] + 0.02 * rng.standard_normal((int(constant.sum()), 2))
+    return StackedDemos(phi, np.clip(actions, -2.99, 2.99), demo, np.full(n, steps), 2)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_automatic_rule_keeps_the_larger_of_two_coherent_groups(seed) -> None:
+    # A constant wrong policy is far more predictable than the noisy expert, so
+    # its 4 demonstrations alone gain more over chance than the expert's 10:
+    # the search's best set is the wrong group, and the rule must find the
+    # larger one among the dropped demonstrations.
+    data = expert_and_constant(10, 4, seed)
+    settings = SearchSettings(l2=1e-3)
+    step = BeatsUniform(baseline=-WIDE_BOX.chance(data), l2=settings.l2, model=WIDE_BOX)
+    assert (
+        Search(data, step, settings, 0, WIDE_BOX).run().weights.tolist() == [0.0] * 10 + [1.0] * 4
+    )
+    solution = solve_auto(data, settings, model=WIDE_BOX)
+    assert solution.weights.tolist() == [1.0] * 10 + [0.0] * 4
+    assert solution.groups == (10,)
+    # Under the expert's own fit every expert demonstration beats chance and
+    # every constant one falls below it: a fixed point of the rule.
+    fit = WIDE_BOX.fit(data, np.r_[np.full(10, 0.1), np.zeros(4)], settings.l2)
+    scores = WIDE_BOX.demo_scores(data, fit.params)
+    assert np.all(scores[:10] > WIDE_BOX.chance(data)) and np.all(
+        scores[10:] < WIDE_BOX.chance(data)
+    )
+
+
+def test_two_coherent_groups_of_equal_size_are_not_second_guessed() -> None:
+    # The larger-group step needs the dropped demonstrations to outnumber the
+    # trusted ones; at 5 and 5 the search's best set (the constant group) stays.
+    data = expert_and_constant(5, 5, 0)
+    solution = solve_auto(data, SearchSettings(l2=1e-3), model=WIDE_BOX)
+    assert solution.weights.tolist() == [0.0] * 5 + [1.0] * 5
+    assert solution.groups == ()
 
 
 def test_the_covariance_floor_holds_on_degenerate_data() -> None:

@@ -122,10 +122,15 @@ def test_cross_fitted_scores_drop_the_adversary_that_memorizing_keeps(grid_paths
 
 def test_cross_fitted_rule_keeps_one_of_two_paths_that_share_no_cell(grid_paths) -> None:
     # Two optimal paths that share only the start cell (where they disagree)
-    # cannot vouch for each other held out: the rule keeps the better one, as
-    # documented in rment_plugin.trust. The in-sample rule trusts both.
+    # cannot vouch for each other held out: the rule keeps one, as documented
+    # in rment_plugin.trust. The paths mirror each other, so their held-out
+    # gains tie to round-off and which one is kept differs between CPUs (an
+    # AMD EPYC keeps the second). The in-sample rule trusts both.
     demos = [grid_paths["correct_1"], grid_paths["correct_2"]]
-    np.testing.assert_allclose(fit_auto(demos, "crossfit").weights, [1.0, 0.0])
+    crossfit = fit_auto(demos, "crossfit")
+    np.testing.assert_allclose(sorted(crossfit.weights), [0.0, 1.0])
+    gains = crossfit.diagnostics["gains"]
+    assert max(gains) == 0.0 > min(gains)  # the kept one, alone, is scored at chance
     np.testing.assert_allclose(fit_auto(demos, "in-sample").weights, [0.5, 0.5])
 
 

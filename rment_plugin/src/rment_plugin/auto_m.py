@@ -35,6 +35,28 @@ In words: a demonstration is trusted when the policy learned from the
 trusted demonstrations predicts its actions better than chance. The final
 ``M`` is the size of that set.
 
+The larger coherent group
+-------------------------
+Two coherent groups, the expert's demonstrations and a consistent wrong
+policy's, are each a fixed point of the alternation: each group's own policy
+predicts it above chance and the other group below. The total gain prefers
+the more predictable group, whatever its size, and a wrong policy is often
+the more predictable one (a mirrored expert rolled out on Pendulum saturates
+the torque and hangs the pendulum still, which the Gaussian explains at
+about 0.9 nats per step above chance against the swing-up's 0.1). So when
+the best set trusts fewer demonstrations than it drops, the rule looks for a
+larger group among the dropped ones: it is solved on them alone, the
+alternation on every demonstration is resumed from that set, and an end
+point trusting more demonstrations than the incumbent replaces it; then the
+demonstrations not yet in a group are tried the same way while they
+outnumber the trusted ones (:func:`solve_auto`). This assumes what the
+benchmark's levels and any robust estimator assume, that wrong
+demonstrations are fewer than the clean ones; it never fires when the rule
+already trusts at least half of them, and it cannot choose between two
+groups of equal size. The cross-fitted rule has the same guard for a
+dropped majority and splits the trusted set to keep the larger of two groups
+(:mod:`rment_plugin.trust`).
+
 Why it separates the usual corruptions
 --------------------------------------
 Under a policy fitted to clean demonstrations, a demonstration whose actions
@@ -67,7 +89,9 @@ Failure modes
   paper's problem with ``M = 10`` given drops them and keeps the expert's
   return (0.98 and 0.99): pooling them with the clean demonstrations costs
   likelihood where the two groups meet, which a fixed ``M`` sees and the
-  beat-chance test does not. Give ``M`` when such corruption is expected.
+  beat-chance test does not. The larger-group step does not help: the
+  adversary is trusted beside the clean demonstrations, not instead of
+  them. Give ``M`` when such corruption is expected.
 * Features that memorize. With one feature per state (the grid world's
   one-hot map), a random walk's actions at states nobody else visits are fit
   exactly, so it beats chance in-sample. Give ``M`` explicitly, or use
@@ -102,10 +126,15 @@ the comparison is in the same units. What it implies:
   reach ``≈ 4.4`` nats per dimension above it. A mirrored expert rolled out
   in the environment (structured-adversary) or a constant action are
   trusted unless a fit shared with the clean demonstrations explains them
-  worse than chance. On Pendulum the mirrored expert is trusted *instead of*
-  the expert, with ``M`` given too: it leaves the pendulum hanging at nearly
-  saturated torque, which the Gaussian explains better than the expert's
-  swing-up (measured on development seeds: rment_plugin/README.md).
+  worse than chance. On Pendulum the mirrored expert is the better-explained
+  group: it leaves the pendulum hanging at nearly saturated torque, which
+  the Gaussian explains better than the expert's swing-up, so the search
+  trusts it *instead of* the expert, and so does the paper's problem with
+  ``M`` given, which has no larger-group step; here that step brings the
+  expert back while the adversary's rollouts are the fewer (measured on
+  development seeds: rment_plugin/README.md).
+  Kept *beside* the expert (MountainCarContinuous, Hopper with few rollouts)
+  it is not second-guessed.
   Mirrored labels on the expert's states (action-flip) are a separate,
   equally coherent linear policy: the rule keeps the larger group because
   pooling both blurs the covariance, and at 50% it cannot tell the groups
@@ -116,6 +145,7 @@ the comparison is in the same units. What it implies:
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -197,6 +227,13 @@ def solve_auto(
 ) -> Solution:
     """Choose the trusted set, and so ``M``, by the rule of this module.
 
+    The search's best set is replaced by a larger coherent group when one
+    exists among the demonstrations it drops (the module docstring's "The
+    larger coherent group"): while the dropped demonstrations not yet tried
+    outnumber the trusted ones, the rule is solved on them alone and the
+    alternation on every demonstration resumed from its set; an end point
+    that trusts more demonstrations than the incumbent replaces it.
+
     Args:
         data: The stacked demonstrations.
         settings: Numerical settings of the search.
@@ -205,7 +242,21 @@ def solve_auto(
 
     Returns:
         The solution; its weights are 0 or 1 and ``Solution.mass`` is the chosen ``M``.
+        ``Solution.groups`` holds the sizes of the end points reached from the other groups.
 
     """
     step = BeatsUniform(baseline=-model.chance(data), l2=settings.l2, model=model)
-    return Search(data, step, settings, seed, model).run()
+    search = Search(data, step, settings, seed, model)
+    best = search.run()
+    untried = best.weights <= 0
+    groups: list[int] = []
+    while untried.sum() > np.count_nonzero(best.weights):
+        group = Search(data.subset(untried), step, settings, seed, model).run()
+        start = np.zeros(data.n_demos)
+        start[untried] = group.weights
+        candidate = search.resume(start)
+        groups.append(int(np.count_nonzero(candidate.weights)))
+        if groups[-1] > np.count_nonzero(best.weights):
+            best = candidate
+        untried &= start <= 0
+    return dataclasses.replace(best, groups=tuple(groups))

@@ -67,6 +67,19 @@ class StackedDemos:
         """Sum per-transition ``values`` ``(N,)`` over each demonstration, ``(D,)``."""
         return np.bincount(self.demo, weights=values, minlength=self.n_demos)
 
+    def subset(self, keep: np.ndarray) -> StackedDemos:
+        """Return the demonstrations where the boolean ``keep`` ``(D,)`` is true, renumbered."""
+        keep = np.asarray(keep, dtype=bool)
+        rows = keep[self.demo]
+        renumbered = np.cumsum(keep) - 1
+        return StackedDemos(
+            features=self.features[rows],
+            actions=self.actions[rows],
+            demo=renumbered[self.demo[rows]],
+            lengths=self.lengths[keep],
+            n_actions=self.n_actions,
+        )
+
 
 def stack_observations(demos: Sequence[Trajectory]) -> np.ndarray:
     """Return the observations at which an action was taken, all demonstrations stacked.

@@ -229,6 +229,9 @@ class Solution:
         iterations: L-BFGS iterations over all inner fits.
         unconverged: Exact inner fits that stopped before meeting the tolerance.
         swaps: Improving exchanges the exchange pass made (0 when enumerating).
+        groups: Sizes of the end points reached from the other coherent groups
+            of the dropped demonstrations (:func:`rment_plugin.auto_m.solve_auto`),
+            empty when none was sought.
 
     """
 
@@ -244,6 +247,7 @@ class Solution:
     iterations: int
     unconverged: int
     swaps: int = 0
+    groups: tuple[int, ...] = ()
 
     @property
     def mass(self) -> float:
@@ -327,6 +331,14 @@ class Search:
             if self.step.n_vertices(self.data.n_demos) <= self.settings.exact_limit:
                 return self._enumerate()
             return self._alternate_from_starts()
+
+    def resume(self, weights: np.ndarray) -> Solution:
+        """Alternate from ``weights`` with exact fits, as from one start of the search."""
+        with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+            fit = self.fit(weights, None)
+            return self._solution(
+                self._alternate(weights, fit.params), method="alternation", starts=1
+            )
 
     def _enumerate(self) -> Solution:
         best: tuple[float, np.ndarray, InnerFit] | None = None
