@@ -83,15 +83,16 @@ Failure modes
 * A coherent wrong policy rolled out in the environment (the harness's
   ``structured-adversary``). Its demonstrations agree with each other and
   visit states of their own, where the fitted policy learns their actions,
-  so they beat chance and are trusted. On the paper leaderboard
-  (``leaderboards/paper/``, 5 seeds) this costs ``M = "auto"`` most of its
+  so they beat chance and are trusted. On the paper leaderboard as it was
+  when this rule was the default (``leaderboards/paper/`` at commit 6f69b3a,
+  5 seeds) this cost ``M = "auto"`` most of its
   return in MountainCar and Acrobot (robustness 0.59 and 0.44), while the
   paper's problem with ``M = 10`` given drops them and keeps the expert's
   return (0.98 and 0.99): pooling them with the clean demonstrations costs
   likelihood where the two groups meet, which a fixed ``M`` sees and the
-  beat-chance test does not. The larger-group step does not help: the
-  adversary is trusted beside the clean demonstrations, not instead of
-  them. Give ``M`` when such corruption is expected.
+  beat-chance test does not. The larger-group step fires only when the
+  trusted set is the smaller one, so it cannot drop an adversary trusted
+  beside the clean demonstrations. Give ``M`` when such corruption is expected.
 * Features that memorize. With one feature per state (the grid world's
   one-hot map), a random walk's actions at states nobody else visits are fit
   exactly, so it beats chance in-sample. Give ``M`` explicitly, or use
