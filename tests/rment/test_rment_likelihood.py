@@ -127,3 +127,18 @@ def test_suboptimality_bound_brackets_the_exact_minimum(make_instance) -> None:
         loose = problem.solve(None, tol=1e-12, max_iter=max_iter)
         assert loose.value - loose.suboptimality <= exact.value <= loose.value
     assert exact.suboptimality < 1e-12
+
+
+def test_a_subset_keeps_the_chosen_demonstrations_renumbered(make_instance) -> None:
+    data = make_instance(np.random.default_rng(3), 5)
+    keep = np.array([False, True, False, True, True])
+    part = data.subset(keep)
+    # Oracle: the kept demonstrations' rows, stacked in order, by a plain loop.
+    rows = np.concatenate([np.flatnonzero(data.demo == d) for d in (1, 3, 4)])
+    np.testing.assert_array_equal(part.features, data.features[rows])
+    np.testing.assert_array_equal(part.actions, data.actions[rows])
+    np.testing.assert_array_equal(part.lengths, data.lengths[[1, 3, 4]])
+    np.testing.assert_array_equal(part.demo, np.repeat([0, 1, 2], data.lengths[[1, 3, 4]]))
+    # Scores of a subset are the kept demonstrations' scores under the same parameters.
+    params = np.random.default_rng(4).normal(size=(data.n_features, data.n_actions))
+    np.testing.assert_allclose(demo_scores(part, params), demo_scores(data, params)[keep])
