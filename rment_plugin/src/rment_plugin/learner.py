@@ -94,9 +94,10 @@ class RMENT(Learner):
     dropped after screening), ``rounds``, ``inner_fits``, ``iterations``
     (L-BFGS, over all fits), ``unconverged``, ``swaps`` (improving
     exchanges of the final exchange pass), ``groups`` (the in-sample
-    rule's other coherent groups among the dropped demonstrations: the size of
-    the trusted set reached from each, :func:`~rment_plugin.auto_m.solve_auto`;
-    empty with ``M`` given or when the rule trusts at least as many as it drops), ``n_transitions``,
+    rule's other coherent groups among the dropped demonstrations: the size
+    of the trusted set reached from each,
+    :func:`~rment_plugin.auto_m.solve_auto`; empty with ``M`` given or when
+    the rule trusts at least as many as it drops), ``n_transitions``,
     ``n_select_features`` and ``n_features`` (of the two feature maps),
     ``solves`` (how often the weights were chosen while the feature maps were
     refitted to the trusted demonstrations, at most ``MAX_SOLVES``), and
