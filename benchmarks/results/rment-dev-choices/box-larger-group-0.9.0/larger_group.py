@@ -12,6 +12,7 @@ variant) with the trusted count, corrupted demonstrations kept, clean ones dropp
 ``groups`` diagnostic and the weights. Resumable.
 """
 
+import functools
 import json
 import sys
 
@@ -36,21 +37,30 @@ def search_only(data, settings, *, seed=0, model=auto_m.MAX_ENT):
 RULES = {"in-sample": search_only, "larger-group": larger_group}
 
 
-def datasets(spec, seed, corruption, levels):
-    """Yield (k, demonstrations, corrupted mask) of one cell's levels."""
+def datasets(spec, seed, corruption, levels, clean, wanted):
+    """Yield (k, demonstrations, corrupted mask) of one cell's levels that ``wanted(k)`` accepts.
+
+    ``clean()`` returns the seed's 10 clean demonstrations (cached by the caller: one rollout
+    per env and seed, however many corruptions use it).
+    """
     if corruption == "control":
-        demos = plugins.make_corruption("random").apply(
-            _no_demonstrations(spec, seed), spec, 10, seed=seed
-        )
-        yield 10, demos, np.asarray(demos.corrupted, bool)
+        if wanted(10):
+            empty = _no_demonstrations(spec, seed)
+            demos = plugins.make_corruption("random").apply(empty, spec, 10, seed=seed)
+            yield 10, demos, np.asarray(demos.corrupted, bool)
         return
-    clean = generate(spec, 10, seed=seed)
     if corruption == "none":
-        yield 0, clean, np.zeros(10, bool)
+        if wanted(0):
+            yield 0, clean(), np.zeros(10, bool)
         return
-    for k in levels:
-        demos = plugins.make_corruption(corruption).apply(clean, spec, k, seed=seed)
+    for k in filter(wanted, levels):
+        demos = plugins.make_corruption(corruption).apply(clean(), spec, k, seed=seed)
         yield k, demos, np.asarray(demos.corrupted, bool)
+
+
+def remaining(done, variants, cell, k):
+    """The variants of ``cell`` (env, seed, corruption) at level ``k`` not yet in ``done``."""
+    return [v for v in variants if (*cell, k, v) not in done]
 
 
 def main() -> None:
@@ -68,11 +78,12 @@ def main() -> None:
         for env in envs:
             spec = plugins.get_env(env)
             for seed in seeds:
+                clean = functools.cache(functools.partial(generate, spec, 10, seed=seed))
                 for corruption in corruptions:
-                    for k, demos, bad in datasets(spec, seed, corruption, levels):
-                        for variant in variants:
-                            if (env, seed, corruption, k, variant) in done:
-                                continue
+                    todo = functools.partial(remaining, done, variants, (env, seed, corruption))
+                    cells = datasets(spec, seed, corruption, levels, clean, todo)
+                    for k, demos, bad in cells:
+                        for variant in todo(k):
                             learner.solve_auto = RULES[variant]
                             res = plugins.make_learner("rment", {}).fit(
                                 list(demos.trajectories), spec.task(), seed=seed
