@@ -50,29 +50,62 @@ def evaluate(
 def evaluate_single_agent(
     policy: Policy, spec: EnvSpec, *, episodes: int, seed: int, deterministic: bool = True
 ) -> Evaluation:
-    """Run ``policy`` in ``spec.make_env()`` with stable-baselines3's ``evaluate_policy``.
+    """Run ``policy`` for ``episodes`` consecutive episodes of ``spec.make_env()``.
 
-    The environment is reset with ``seed`` once, then runs ``episodes``
-    consecutive episodes.
+    The environment is reset with ``seed`` once; each later episode starts
+    from an unseeded reset. The episodes, returns and lengths are those of
+    stable-baselines3's ``evaluate_policy`` on a seeded one-environment
+    ``DummyVecEnv`` with a ``Monitor`` (returns rounded to 6 decimals, as
+    ``Monitor`` does; ``tests/test_evaluation.py`` checks the two agree), so
+    rows stored before this loop replaced that one stay reproducible. The
+    policy gets what the vectorized environment would give it: a batch of one
+    observation cast to the observation space's dtype, the recurrent state it
+    returned last and whether the episode just started. Without the
+    vectorized environment's per-step copies of observations and infos, 50
+    episodes of an RM-ENT policy run 1.4-1.5 times faster (CPU time) on
+    CartPole, MountainCar, LunarLander and Pendulum, 1.1 times on Hopper and
+    1.9 times in the grid world (``benchmarks/evaluation_loop.py``).
+
+    Raises:
+        ValueError: ``policy.predict`` did not answer the batch of one
+            observation with a batch of one action.
     """
-    from stable_baselines3.common.evaluation import evaluate_policy
-    from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    venv = DummyVecEnv([lambda: Monitor(spec.make_env())])
-    venv.seed(seed)
+    env = spec.make_env()
+    space = env.observation_space
+    returns: list[float] = []
+    lengths: list[int] = []
+    state = None
+    episode_start = np.ones((1,), dtype=bool)
     try:
-        returns, lengths = evaluate_policy(
-            policy,
-            venv,
-            n_eval_episodes=episodes,
-            deterministic=deterministic,
-            return_episode_rewards=True,
-            warn=False,
-        )
+        observation, _ = env.reset(seed=seed)
+        while len(returns) < episodes:
+            if returns:
+                observation, _ = env.reset()
+            rewards: list[float] = []
+            done = False
+            while not done:
+                batch = np.empty((1, *space.shape), dtype=space.dtype)
+                batch[0] = observation
+                actions, state = policy.predict(
+                    batch, state=state, episode_start=episode_start, deterministic=deterministic
+                )
+                if np.ndim(actions) == 0 or len(actions) != 1:
+                    raise ValueError(
+                        f"{type(policy).__name__}.predict returned actions of shape "
+                        f"{np.shape(actions)} for a batch of one observation; expected "
+                        "(1, *action_shape)."
+                    )
+                observation, reward, terminated, truncated, _ = env.step(actions[0])
+                rewards.append(float(reward))
+                done = bool(terminated or truncated)
+                episode_start[0] = done
+            returns.append(round(sum(rewards), 6))
+            lengths.append(len(rewards))
     finally:
-        venv.close()
-    returns = np.asarray(returns, dtype=np.float64)
+        env.close()
+    mean = float(np.mean(returns))
     reference = spec.reference
-    normalized = None if reference is None else float(reference.normalize(float(returns.mean())))
-    return Evaluation(returns, np.asarray(lengths, dtype=np.int64), normalized)
+    normalized = None if reference is None else float(reference.normalize(mean))
+    return Evaluation(
+        np.asarray(returns, dtype=np.float64), np.asarray(lengths, dtype=np.int64), normalized
+    )

@@ -3,7 +3,8 @@
 A learner is registered in the entry-point group ``harness.learners`` as a
 subclass of :class:`Learner`. The harness constructs it with its options,
 calls :meth:`Learner.fit` once per benchmark job and evaluates the returned
-policy with stable-baselines3's ``evaluate_policy``.
+policy in the environment (:func:`harness.evaluation.evaluate`: the episodes
+stable-baselines3's ``evaluate_policy`` would run).
 
 Implementing a learner takes three things::
 
