@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -71,41 +71,45 @@ def evaluate_single_agent(
             observation with a batch of one action.
     """
     env = spec.make_env()
-    space = env.observation_space
-    returns: list[float] = []
-    lengths: list[int] = []
+    returns, lengths = [], []
     state = None
-    episode_start = np.ones((1,), dtype=bool)
     try:
         observation, _ = env.reset(seed=seed)
         while len(returns) < episodes:
             if returns:
                 observation, _ = env.reset()
-            rewards: list[float] = []
-            done = False
-            while not done:
-                batch = np.empty((1, *space.shape), dtype=space.dtype)
-                batch[0] = observation
-                actions, state = policy.predict(
-                    batch, state=state, episode_start=episode_start, deterministic=deterministic
-                )
-                if np.ndim(actions) == 0 or len(actions) != 1:
-                    raise ValueError(
-                        f"{type(policy).__name__}.predict returned actions of shape "
-                        f"{np.shape(actions)} for a batch of one observation; expected "
-                        "(1, *action_shape)."
-                    )
-                observation, reward, terminated, truncated, _ = env.step(actions[0])
-                rewards.append(float(reward))
-                done = bool(terminated or truncated)
-                episode_start[0] = done
+            rewards, state = _run_episode(env, policy, observation, state, deterministic)
             returns.append(round(sum(rewards), 6))
             lengths.append(len(rewards))
     finally:
         env.close()
-    mean = float(np.mean(returns))
+    returns = np.asarray(returns, dtype=np.float64)
     reference = spec.reference
-    normalized = None if reference is None else float(reference.normalize(mean))
-    return Evaluation(
-        np.asarray(returns, dtype=np.float64), np.asarray(lengths, dtype=np.int64), normalized
-    )
+    normalized = None if reference is None else float(reference.normalize(float(returns.mean())))
+    return Evaluation(returns, np.asarray(lengths, dtype=np.int64), normalized)
+
+
+def _run_episode(
+    env: Any, policy: Policy, observation: Any, state: Any, deterministic: bool
+) -> tuple[list[float], Any]:
+    """Step ``env`` from ``observation`` to the episode's end; return its rewards and the state."""
+    space = env.observation_space
+    rewards: list[float] = []
+    done = False
+    while not done:
+        batch = np.empty((1, *space.shape), dtype=space.dtype)
+        batch[0] = observation
+        start = np.array([not rewards])
+        actions, state = policy.predict(
+            batch, state=state, episode_start=start, deterministic=deterministic
+        )
+        if np.ndim(actions) == 0 or len(actions) != 1:
+            raise ValueError(
+                f"{type(policy).__name__}.predict returned actions of shape "
+                f"{np.shape(actions)} for a batch of one observation; expected "
+                "(1, *action_shape)."
+            )
+        observation, reward, terminated, truncated, _ = env.step(actions[0])
+        rewards.append(float(reward))
+        done = bool(terminated or truncated)
+    return rewards, state
