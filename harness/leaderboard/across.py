@@ -18,15 +18,17 @@ the score minus the learner's control on the board's environment.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from harness.leaderboard import stats
+from harness.leaderboard.boards import given_away
 from harness.leaderboard.stats import NAN_INTERVAL, Interval
 
 if TYPE_CHECKING:
-    from harness.leaderboard.boards import Board
+    from harness.leaderboard.boards import Board, Cell
 
 #: The group of every board, whatever its corruption.
 ALL = "all"
@@ -107,3 +109,34 @@ def across_environments(
                 AcrossScore(corruption, n_clean, label, score, value, len(members), envs)
             )
     return tuple(results)
+
+
+def best_learner(
+    scores: Sequence[AcrossScore], controls: Mapping[tuple[str, str], Cell]
+) -> str | None:
+    """Return the learner of one group whose mean score most exceeds what its tasks give away.
+
+    As a board's :attr:`~harness.leaderboard.boards.Board.best`: each mean
+    counts above the mean over the group's environments of what each gives
+    the learner without information (:func:`~harness.leaderboard.boards.given_away`),
+    so without controls this is the highest mean. Ties go to the higher mean,
+    then the label.
+
+    Args:
+        scores: One group's scores, one per learner.
+        controls: Control cells by environment and learner label.
+
+    Returns:
+        The learner label, ``None`` if no mean is defined.
+
+    """
+    defined = sorted(
+        (s for s in scores if not math.isnan(s.score.value)),
+        key=lambda s: (-s.score.value, s.learner),
+    )
+
+    def earned(score: AcrossScore) -> float:
+        away = [given_away(controls.get((env, score.learner))) for env in score.envs]
+        return score.score.value - sum(away) / len(away)
+
+    return max(defined, key=earned).learner if defined else None

@@ -108,6 +108,17 @@ class Improvement:
     levels: int
 
 
+def given_away(control: Cell | None) -> float:
+    """Return what a task gives a learner without information: its control's IQM.
+
+    A control below the random policy's 0 gives nothing away, so the result
+    is at least 0, and 0 without a control (or with an undefined IQM).
+    """
+    if control is None or math.isnan(control.normalized.value):
+        return 0.0
+    return max(control.normalized.value, 0.0)
+
+
 @dataclass(frozen=True)
 class Board:
     """Everything measured for one environment, corruption and number of clean demonstrations.
@@ -150,13 +161,23 @@ class Board:
     curves: Mapping[str, tuple[tuple[float, ...], tuple[np.ndarray, ...]]]
     control_returns: Mapping[str, np.ndarray]
 
+    def given_away(self, label: str) -> float:
+        """What the task gives ``label`` on this board without information (:func:`given_away`)."""
+        return given_away(self.controls.get(label))
+
     @property
     def best(self) -> str | None:
-        """The learner with the highest robustness score, ``None`` if no score is defined."""
-        first = self.learners[0] if self.learners else None
-        if first is None or math.isnan(self.scores[first].value):
-            return None
-        return first
+        """The learner whose robustness score most exceeds what the task gives away to it.
+
+        Without controls this is the highest robustness score. With them, the
+        score counts above :meth:`given_away`, so a learner that scores as well
+        fitted on random rollouts alone is not the best of a board for it. Ties
+        go to the higher score; ``None`` if no score is defined.
+        """
+        defined = [lb for lb in self.learners if not math.isnan(self.scores[lb].value)]
+        return max(
+            defined, key=lambda lb: self.scores[lb].value - self.given_away(lb), default=None
+        )
 
 
 @dataclass(frozen=True)

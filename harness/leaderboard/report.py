@@ -76,6 +76,15 @@ _VALUE = (
 )
 
 
+_BEST_WITH_CONTROLS = (
+    "With controls, the best is the learner whose score most exceeds what the task gives "
+    "away to it: its score minus its control IQM on the environment, or minus 0 (the random "
+    "policy) where the control is below that, so a learner that scores as well fitted on "
+    "random rollouts alone is not named best for it. The across-environment table takes "
+    "the same difference with the mean of the learner's controls."
+)
+
+
 def _control_text(leaderboard: Leaderboard) -> str:
     counts = sorted({c.cell.level.n_corrupted for c in leaderboard.controls})
     rollouts = " or ".join(str(n) for n in counts)
@@ -217,7 +226,8 @@ def _readme(leaderboard: Leaderboard, slugs: list[str], reference: str, flags: s
         "",
         "## Summary",
         "",
-        f"Best learner per environment and corruption by robustness score. {_ROBUSTNESS}",
+        f"Best learner per environment and corruption by robustness score. {_ROBUSTNESS}"
+        + (f" {_BEST_WITH_CONTROLS}" if leaderboard.controls else ""),
         "",
         tables.summary_markdown(leaderboard, board_links),
     ]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 
-from harness.leaderboard.across import AcrossScore
+from harness.leaderboard.across import AcrossScore, best_learner
 from harness.leaderboard.boards import Board, Cell, Leaderboard, Level
 from harness.leaderboard.stats import NAN_INTERVAL, SHARE_RANGE, Interval
 
@@ -245,7 +245,8 @@ def summary_markdown(leaderboard: Leaderboard, links: Sequence[str]) -> str:
 def across_markdown(leaderboard: Leaderboard, measure: str = "score") -> str:
     """Return each learner's mean robustness per corruption and over all boards, with CIs.
 
-    One row per group of :attr:`Leaderboard.across`; the best is bold.
+    One row per group of :attr:`Leaderboard.across`; the best is bold: by value
+    the highest, by score the one :func:`~harness.leaderboard.across.best_learner` names.
 
     Args:
         leaderboard: The aggregated numbers.
@@ -258,12 +259,16 @@ def across_markdown(leaderboard: Leaderboard, measure: str = "score") -> str:
     for score in leaderboard.across:
         groups.setdefault((score.corruption, score.n_clean), {})[score.learner] = score
     several_n_clean = len({n for _, n in groups}) > 1
+    controls = {(c.env, c.cell.learner): c.cell for c in leaderboard.controls}
     header = ["corruption", "boards", "best"] + [f"`{lb}`" for lb in labels]
     rows = []
     for (corruption, n_clean), scores in groups.items():
         measured = {lb: getattr(a, measure) for lb, a in scores.items()}
         defined = [lb for lb in labels if lb in measured and not _undefined(measured[lb].value)]
-        best = max(defined, key=lambda lb: measured[lb].value, default=None)
+        if measure == "value":
+            best = max(defined, key=lambda lb: measured[lb].value, default=None)
+        else:
+            best = best_learner([scores[lb] for lb in defined], controls)
         name = f"{corruption} ({n_clean} clean)" if several_n_clean else corruption
         cells = [
             MISSING

@@ -191,3 +191,43 @@ def test_the_across_table_shows_the_value_where_every_board_has_a_control(make_r
     readme = report.render(rows, reference_learner="rment")["README.md"].decode()
     assert "Value from demonstrations across environments" in readme
     assert "| action-flip | 2 | `rment` | — | **0.50 [0.50, 0.50]** |" in readme
+
+
+def test_the_best_mean_is_the_one_the_demonstrations_earned(make_row) -> None:
+    # Mean scores: rment (0.8 + 0.6) / 2 = 0.7, bc (0.5 + 0.7) / 2 = 0.6. rment's controls
+    # (0.9 and 0.5) give it 0.7 away; bc's (-0.4, floored at the random policy's 0, and
+    # 0.1) give it 0.05: bc earned 0.55 and is the best, rment 0.
+    cases = {
+        ("acrobot", "action-flip", "rment"): 0.6,
+        ("mountaincar", "action-flip", "rment"): 0.2,
+        ("acrobot", "action-flip", "bc"): 0.0,
+        ("mountaincar", "action-flip", "bc"): 0.4,
+    }
+    control = {
+        ("acrobot", "rment"): 0.9,
+        ("mountaincar", "rment"): 0.5,
+        ("acrobot", "bc"): -0.4,
+        ("mountaincar", "bc"): 0.1,
+    }
+    controls = [
+        make_row(
+            env=env,
+            label=label,
+            corruption="random",
+            n_clean=0,
+            n_corrupted=10,
+            seed=seed,
+            normalized=value,
+        )  # fmt: skip
+        for (env, label), value in control.items()
+        for seed in range(3)
+    ]
+    plain = report.render(rows_of(make_row, cases), reference_learner="rment")
+    readme = report.render(rows_of(make_row, cases) + controls, reference_learner="rment")
+    across = "| action-flip | 2 | `{}` | {} | {} |"
+    score_bc, score_rment = "0.60 [0.60, 0.60]", "0.70 [0.70, 0.70]"
+    assert across.format("rment", score_bc, f"**{score_rment}**") in plain["README.md"].decode()
+    text = readme["README.md"].decode()
+    assert across.format("bc", f"**{score_bc}**", score_rment) in text
+    # The value table bolds its highest value: bc's 0.6 - (-0.4 + 0.1) / 2 = 0.75.
+    assert across.format("bc", "**0.75 [0.75, 0.75]**", "0.00 [0.00, 0.00]") in text

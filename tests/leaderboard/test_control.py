@@ -211,3 +211,42 @@ def test_the_statistics_of_the_value_on_small_hand_cases() -> None:
     assert math.isnan(
         stats.robustness_gain([0.0, 0.25], [np.ones(3)] * 2, np.zeros(3), seed=0).value
     )
+
+
+def test_the_best_is_the_learner_whose_score_the_demonstrations_earned(make_row) -> None:
+    # fem scores 0.95 but 0.9 fitted on random rollouts alone: it earned 0.05; bc earned
+    # 0.533 - 0.2 = 0.333. Without controls fem is the best; rows stay ranked by score.
+    _, plain = board_of(task_rows(make_row))
+    rows = task_rows(make_row) + control_rows(make_row)
+    _, board = board_of(rows)
+    assert plain.best == "fem" and board.learners == ("fem", "bc")
+    assert board.given_away("fem") == pytest.approx(0.9)
+    assert board.best == "bc"
+    readme = report.render(rows, reference_learner="bc")["README.md"].decode()
+    summary = readme[readme.index("## Summary") : readme.index("## Information-free controls")]
+    assert "not named best for it" in summary
+    assert re.search(r"\| mountaincar \| \[action-flip\]\([^)]+\) \| `bc` \| 0\.53 ", summary)
+    assert "| **0.53** | 0.95 |" in summary
+
+
+def test_a_control_below_the_random_policy_gives_nothing_away(make_row) -> None:
+    # bc's control IQM is -0.5: counted from it, bc would have earned 0.533 + 0.5 = 1.03,
+    # more than fem's 0.95 - 0; counted from the random policy's 0, it earned 0.533.
+    below = {"bc": -0.5, "fem": 0.0}
+    rows = task_rows(make_row) + [
+        make_row(
+            label=label,
+            corruption="random",
+            n_clean=0,
+            n_corrupted=10,
+            seed=seed,
+            normalized=value,
+        )  # fmt: skip
+        for label, value in below.items()
+        for seed in SEEDS
+    ]
+    _, board = board_of(rows)
+    assert (board.given_away("bc"), board.given_away("fem")) == (0.0, 0.0)
+    # The value from demonstrations stays the plain difference.
+    assert board.value_scores["bc"].value == pytest.approx(ROBUSTNESS["bc"] + 0.5)
+    assert board.best == "fem"
