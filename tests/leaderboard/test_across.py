@@ -162,15 +162,18 @@ def test_value_from_demonstrations_is_the_mean_score_minus_the_mean_control() ->
         mean_robustness_gain([task_a, task_b], constant(0.1), seed=0)
 
 
-def test_the_across_table_shows_the_value_where_every_board_has_a_control(make_row) -> None:
-    cases = {
-        ("acrobot", "action-flip", "rment"): 0.6,
-        ("mountaincar", "action-flip", "rment"): 0.2,
-        ("acrobot", "action-flip", "bc"): 0.0,
-        ("mountaincar", "action-flip", "bc"): 0.4,
-    }
-    control = {("acrobot", "rment"): 0.1, ("mountaincar", "rment"): 0.3, ("acrobot", "bc"): 0.5}
-    rows = rows_of(make_row, cases) + [
+# Scores (1 + v) / 2: rment 0.8 and 0.6, bc 0.5 and 0.7.
+CASES = {
+    ("acrobot", "action-flip", "rment"): 0.6,
+    ("mountaincar", "action-flip", "rment"): 0.2,
+    ("acrobot", "action-flip", "bc"): 0.0,
+    ("mountaincar", "action-flip", "bc"): 0.4,
+}
+
+
+def control_rows_of(make_row, control: dict[tuple[str, str], float]) -> list[dict]:
+    """Three control seeds (10 random rollouts, no clean one) per environment and label."""
+    return [
         make_row(
             env=env,
             label=label,
@@ -183,6 +186,11 @@ def test_the_across_table_shows_the_value_where_every_board_has_a_control(make_r
         for (env, label), value in control.items()
         for seed in range(3)
     ]
+
+
+def test_the_across_table_shows_the_value_where_every_board_has_a_control(make_row) -> None:
+    control = {("acrobot", "rment"): 0.1, ("mountaincar", "rment"): 0.3, ("acrobot", "bc"): 0.5}
+    rows = rows_of(make_row, CASES) + control_rows_of(make_row, control)
     leaderboard = aggregate(parse_rows(rows, "t"), reference_learner="rment")
     (bc, rment) = leaderboard.across
     # Scores 0.8 and 0.6 minus controls 0.1 and 0.3; bc has no mountaincar control.
@@ -197,33 +205,15 @@ def test_the_best_mean_is_the_one_the_demonstrations_earned(make_row) -> None:
     # Mean scores: rment (0.8 + 0.6) / 2 = 0.7, bc (0.5 + 0.7) / 2 = 0.6. rment's controls
     # (0.9 and 0.5) give it 0.7 away; bc's (-0.4, floored at the random policy's 0, and
     # 0.1) give it 0.05: bc earned 0.55 and is the best, rment 0.
-    cases = {
-        ("acrobot", "action-flip", "rment"): 0.6,
-        ("mountaincar", "action-flip", "rment"): 0.2,
-        ("acrobot", "action-flip", "bc"): 0.0,
-        ("mountaincar", "action-flip", "bc"): 0.4,
-    }
     control = {
         ("acrobot", "rment"): 0.9,
         ("mountaincar", "rment"): 0.5,
         ("acrobot", "bc"): -0.4,
         ("mountaincar", "bc"): 0.1,
     }
-    controls = [
-        make_row(
-            env=env,
-            label=label,
-            corruption="random",
-            n_clean=0,
-            n_corrupted=10,
-            seed=seed,
-            normalized=value,
-        )  # fmt: skip
-        for (env, label), value in control.items()
-        for seed in range(3)
-    ]
-    plain = report.render(rows_of(make_row, cases), reference_learner="rment")
-    readme = report.render(rows_of(make_row, cases) + controls, reference_learner="rment")
+    controls = control_rows_of(make_row, control)
+    plain = report.render(rows_of(make_row, CASES), reference_learner="rment")
+    readme = report.render(rows_of(make_row, CASES) + controls, reference_learner="rment")
     across = "| action-flip | 2 | `{}` | {} | {} |"
     score_bc, score_rment = "0.60 [0.60, 0.60]", "0.70 [0.70, 0.70]"
     assert across.format("rment", score_bc, f"**{score_rment}**") in plain["README.md"].decode()

@@ -63,7 +63,7 @@ def task_rows(make_row, labels=("bc", "fem")):
     ]
 
 
-def control_rows(make_row, labels=("bc", "fem"), rollouts=10):
+def control_rows(make_row, labels=("bc", "fem"), rollouts=10, scores=CONTROLS):
     return [
         make_row(
             label=label,
@@ -71,7 +71,7 @@ def control_rows(make_row, labels=("bc", "fem"), rollouts=10):
             n_clean=0,
             n_corrupted=rollouts,
             seed=seed,
-            normalized=CONTROLS[label][seed],
+            normalized=scores[label][seed],
         )
         for label in labels
         for seed in SEEDS
@@ -232,19 +232,8 @@ def test_the_best_is_the_learner_whose_score_the_demonstrations_earned(make_row)
 def test_a_control_below_the_random_policy_gives_nothing_away(make_row) -> None:
     # bc's control IQM is -0.5: counted from it, bc would have earned 0.533 + 0.5 = 1.03,
     # more than fem's 0.95 - 0; counted from the random policy's 0, it earned 0.533.
-    below = {"bc": -0.5, "fem": 0.0}
-    rows = task_rows(make_row) + [
-        make_row(
-            label=label,
-            corruption="random",
-            n_clean=0,
-            n_corrupted=10,
-            seed=seed,
-            normalized=value,
-        )  # fmt: skip
-        for label, value in below.items()
-        for seed in SEEDS
-    ]
+    below = {"bc": [-0.5] * 5, "fem": [0.0] * 5}
+    rows = task_rows(make_row) + control_rows(make_row, scores=below)
     _, board = board_of(rows)
     assert (board.given_away("bc"), board.given_away("fem")) == (0.0, 0.0)
     # The value from demonstrations stays the plain difference.
