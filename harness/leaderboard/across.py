@@ -130,13 +130,10 @@ def best_learner(
         The learner label, ``None`` if no mean is defined.
 
     """
-    defined = sorted(
-        (s for s in scores if not math.isnan(s.score.value)),
-        key=lambda s: (-s.score.value, s.learner),
-    )
 
-    def earned(score: AcrossScore) -> float:
+    def rank(score: AcrossScore) -> tuple[float, float, str]:
         away = [given_away(controls.get((env, score.learner))) for env in score.envs]
-        return score.score.value - sum(away) / len(away)
+        return (sum(away) / len(away) - score.score.value, -score.score.value, score.learner)
 
-    return max(defined, key=earned).learner if defined else None
+    defined = [s for s in scores if not math.isnan(s.score.value)]
+    return min(defined, key=rank).learner if defined else None
