@@ -204,7 +204,26 @@ def _setup_markdown(leaderboard: Leaderboard) -> str:
     )
 
 
-def _readme(leaderboard: Leaderboard, slugs: list[str], reference: str, flags: str) -> str:
+def _incomplete_paragraph(suite: str, missing_jobs: Mapping[str, int]) -> list[str]:
+    if not missing_jobs:
+        return []
+    counts = ", ".join(f"`{label}` {n}" for label, n in missing_jobs.items())
+    return [
+        f"**Incomplete.** The shipped suite `{suite}` has {sum(missing_jobs.values())} jobs "
+        f"without a row here ({counts}); learners without rows are not on these boards, and "
+        f"a board's best is the best of those present. `harness run --suite {suite} --store "
+        "STORE` runs the missing jobs into a store that holds these rows.",
+        "",
+    ]
+
+
+def _readme(
+    leaderboard: Leaderboard,
+    slugs: list[str],
+    reference: str,
+    flags: str,
+    missing_jobs: Mapping[str, int],
+) -> str:
     from harness.sweep.suites import list_suites
 
     suite = leaderboard.suite
@@ -224,6 +243,7 @@ def _readme(leaderboard: Leaderboard, slugs: list[str], reference: str, flags: s
         f"Inside this directory, `{_regenerate_command(flags)}` "
         "regenerates every file byte for byte from the rows.",
         "",
+        *_incomplete_paragraph(suite, missing_jobs),
         "## Summary",
         "",
         f"Best learner per environment and corruption by robustness score. {_ROBUSTNESS}"
@@ -287,6 +307,7 @@ def render(
     source: str = ROWS_FILE,
     reference_learner: str,
     reference_is_default: bool = True,
+    missing_jobs: Mapping[str, int] | None = None,
 ) -> dict[str, bytes]:
     """Return every file of a leaderboard directory by relative path.
 
@@ -296,6 +317,8 @@ def render(
         reference_learner: Registry name of the learner compared with the others.
         reference_is_default: Whether it is the suite's own reference; if not, the
             README's regeneration command names it (``--reference``).
+        missing_jobs: Jobs of the shipped suite without a row, by label; the
+            README then says the board is incomplete.
 
     """
     rows = list(rows)
@@ -308,6 +331,7 @@ def render(
             slugs,
             reference_learner,
             "" if reference_is_default else f" --reference {reference_learner}",
+            missing_jobs or {},
         ),
         ROWS_FILE: rows_csv(rows),
         "leaderboard.json": records.leaderboard_json(leaderboard),

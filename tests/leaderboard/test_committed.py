@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from harness.cli.commands.leaderboard import default_reference_of
+from harness.cli.commands.leaderboard import default_reference_of, missing_jobs_of
 from harness.leaderboard import report
 from harness.leaderboard.rows import read_csv
 
@@ -19,9 +19,9 @@ def _committed() -> list[Path]:
     return sorted(path.parent for path in LEADERBOARDS.glob(f"*/{report.ROWS_FILE}"))
 
 
-def test_the_quick_paper_and_continuous_leaderboards_are_committed() -> None:
+def test_the_quick_paper_continuous_and_robust_leaderboards_are_committed() -> None:
     committed = _committed()
-    for name in ("quick", "paper", "continuous"):
+    for name in ("quick", "paper", "continuous", "robust"):
         assert LEADERBOARDS / name in committed
 
 
@@ -35,6 +35,7 @@ def test_committed_leaderboard_regenerates_byte_for_byte(folder: Path) -> None:
         source=str(folder / report.ROWS_FILE),
         reference_learner=reference,
         reference_is_default=is_default,
+        missing_jobs=missing_jobs_of(rows),
     )
     on_disk = sorted(
         str(p.relative_to(folder))

@@ -108,6 +108,25 @@ def suite_reference(rows: Sequence[dict[str, Any]]) -> str | None:
     return load_suite(name).reference if name in list_suites() else None
 
 
+def missing_jobs_of(rows: Sequence[dict[str, Any]]) -> dict[str, int]:
+    """Count, by label, the jobs of the rows' shipped suite that have no row among them.
+
+    Empty when the suite is not shipped or every one of its jobs has a row, so a
+    board made from an unfinished sweep, or from some labels only, says so.
+    """
+    from harness.sweep.suites import list_suites, load_suite
+
+    name = str(rows[0]["suite"])
+    if name not in list_suites():
+        return {}
+    present = {str(row["job_key"]) for row in rows}
+    missing: dict[str, int] = {}
+    for job in load_suite(name).jobs():
+        if job.key not in present:
+            missing[job.label] = missing.get(job.label, 0) + 1
+    return dict(sorted(missing.items()))
+
+
 def default_reference_of(rows: Sequence[dict[str, Any]]) -> tuple[str, bool]:
     """Return the learner compared with the others by default, and whether it is the suite's.
 
@@ -153,6 +172,7 @@ def write_leaderboard(
         source=source,
         reference_learner=chosen,
         reference_is_default=is_default and chosen == default_reference,
+        missing_jobs=missing_jobs_of(rows),
     )
     return output.write(files, out, force=force)
 
