@@ -7,6 +7,8 @@ from pathlib import Path
 from harness.cli import main
 from harness.cli.commands.leaderboard import missing_jobs_of
 from harness.leaderboard.rows import read_csv
+from harness.sweep import suites
+from harness.sweep.jobs import SpecError
 from harness.sweep.row import rows_csv
 
 QUICK_ROWS = Path(__file__).resolve().parents[2] / "leaderboards" / "quick" / "rows.csv"
@@ -37,3 +39,12 @@ def test_missing_jobs_are_counted_by_label_and_stated(tmp_path) -> None:
 def test_rows_of_a_suite_that_is_not_shipped_lack_nothing() -> None:
     rows = [dict(row, suite="my-own") for row in read_csv(QUICK_ROWS)[:3]]
     assert missing_jobs_of(rows) == {}
+
+
+def test_a_suite_whose_learner_is_not_installed_still_makes_a_board(monkeypatch) -> None:
+    class Uninstalled:
+        def jobs(self):
+            raise SpecError("quick.toml: no learner 'rment' is registered")
+
+    monkeypatch.setattr(suites, "load_suite", lambda name: Uninstalled())
+    assert missing_jobs_of(read_csv(QUICK_ROWS)) == {}

@@ -111,17 +111,24 @@ def suite_reference(rows: Sequence[dict[str, Any]]) -> str | None:
 def missing_jobs_of(rows: Sequence[dict[str, Any]]) -> dict[str, int]:
     """Count, by label, the jobs of the rows' shipped suite that have no row among them.
 
-    Empty when the suite is not shipped or every one of its jobs has a row, so a
-    board made from an unfinished sweep, or from some labels only, says so.
+    A board made from an unfinished sweep, or from some labels only, then says
+    so. Empty when every job has a row, when the suite is not shipped, and when
+    its jobs cannot be listed here because one of its learners or corruptions
+    is not installed (a board is still made from the rows).
     """
+    from harness.sweep.jobs import SpecError
     from harness.sweep.suites import list_suites, load_suite
 
     name = str(rows[0]["suite"])
     if name not in list_suites():
         return {}
+    try:
+        jobs = load_suite(name).jobs()
+    except SpecError:
+        return {}
     present = {str(row["job_key"]) for row in rows}
     missing: dict[str, int] = {}
-    for job in load_suite(name).jobs():
+    for job in jobs:
         if job.key not in present:
             missing[job.label] = missing.get(job.label, 0) + 1
     return dict(sorted(missing.items()))
