@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from harness.sweep.spec import SweepSpec
 
 HELP = "Write the leaderboard (tables, plots, README) of a suite's results."
 
@@ -100,12 +103,18 @@ def select_labels(rows: Sequence[dict[str, Any]], labels: str | None, source: st
     return [row for row in rows if label_of(row) in wanted]
 
 
-def suite_reference(rows: Sequence[dict[str, Any]]) -> str | None:
-    """Return the reference learner of the shipped suite the rows belong to, if it is shipped."""
+def _shipped_suite(rows: Sequence[dict[str, Any]]) -> SweepSpec | None:
+    """Return the shipped suite the rows belong to, or None if it is not shipped."""
     from harness.sweep.suites import list_suites, load_suite
 
     name = str(rows[0]["suite"])
-    return load_suite(name).reference if name in list_suites() else None
+    return load_suite(name) if name in list_suites() else None
+
+
+def suite_reference(rows: Sequence[dict[str, Any]]) -> str | None:
+    """Return the reference learner of the shipped suite the rows belong to, if it is shipped."""
+    suite = _shipped_suite(rows)
+    return None if suite is None else suite.reference
 
 
 def missing_jobs_of(rows: Sequence[dict[str, Any]]) -> dict[str, int]:
@@ -117,13 +126,12 @@ def missing_jobs_of(rows: Sequence[dict[str, Any]]) -> dict[str, int]:
     is not installed (a board is still made from the rows).
     """
     from harness.sweep.jobs import SpecError
-    from harness.sweep.suites import list_suites, load_suite
 
-    name = str(rows[0]["suite"])
-    if name not in list_suites():
+    suite = _shipped_suite(rows)
+    if suite is None:
         return {}
     try:
-        jobs = load_suite(name).jobs()
+        jobs = suite.jobs()
     except SpecError:
         return {}
     present = {str(row["job_key"]) for row in rows}
