@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -135,10 +136,7 @@ def missing_jobs_of(rows: Sequence[dict[str, Any]]) -> dict[str, int]:
     except SpecError:
         return {}
     present = {str(row["job_key"]) for row in rows}
-    missing: dict[str, int] = {}
-    for job in jobs:
-        if job.key not in present:
-            missing[job.label] = missing.get(job.label, 0) + 1
+    missing = Counter(job.label for job in jobs if job.key not in present)
     return dict(sorted(missing.items()))
 
 
